@@ -1,0 +1,226 @@
+// Bindings of the MuJoCo layer: adapter, robot state, monitors, force sources and the runner.
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <vector>
+
+#include "common.hpp"
+#include "screwsim/sim/adapter.hpp"
+#include "screwsim/sim/monitor.hpp"
+#include "screwsim/sim/runner.hpp"
+
+namespace screwsim::bind {
+
+namespace {
+
+template <typename Derived>
+py::array_t<double> to_numpy(const Eigen::MatrixBase<Derived>& x) {
+  if (Derived::ColsAtCompileTime == 1) {
+    py::array_t<double> a(x.rows());
+    for (Eigen::Index i = 0; i < x.rows(); ++i) a.mutable_at(i) = x(i, 0);
+    return a;
+  }
+  py::array_t<double> a({x.rows(), x.cols()});
+  for (Eigen::Index i = 0; i < x.rows(); ++i)
+    for (Eigen::Index j = 0; j < x.cols(); ++j) a.mutable_at(i, j) = x(i, j);
+  return a;
+}
+
+const char* reason_name(ExitReason r) {
+  switch (r) {
+    case ExitReason::kRunning: return "running";
+    case ExitReason::kMonitor: return "monitor";
+    case ExitReason::kDuration: return "duration";
+    case ExitReason::kDiverged: return "diverged";
+  }
+  return "?";
+}
+
+// Holds the Python model/data (and whatever the C++ side points into) alive.
+struct PyRunner {
+  py::object model, data;
+  std::unique_ptr<Runner> runner;
+  std::vector<py::object> sources;
+  std::vector<py::object> phase_keep;  // controller and monitors of the current phase
+
+  std::vector<Monitor*> monitors_from(const py::list& monitors) {
+    std::vector<Monitor*> out;
+    for (const py::handle& h : monitors) {
+      if (!py::isinstance<Monitor>(h)) throw py::type_error("monitors must be screwsim Monitor objects");
+      out.push_back(h.cast<Monitor*>());
+    }
+    return out;
+  }
+};
+
+PhaseOptions options(double duration, int log_every) {
+  if (!std::isfinite(duration) || duration <= 0.0)
+    throw py::value_error("duration must be a finite number > 0, got " + std::to_string(duration));
+  if (log_every < 1) throw py::value_error("log_every must be an integer >= 1, got " + std::to_string(log_every));
+  PhaseOptions o;
+  o.duration = duration;
+  o.log_every = log_every;
+  return o;
+}
+
+}  // namespace
+
+void bind_sim(py::module_& m) {
+  py::class_<RobotState>(m, "RobotState", "What a controller knows at one tick (see robot_state.hpp).")
+      .def_readonly("time", &RobotState::time)
+      .def_property_readonly("q", [](const RobotState& s) { return to_numpy(s.q); })
+      .def_property_readonly("qd", [](const RobotState& s) { return to_numpy(s.qd); })
+      .def_property_readonly("M", [](const RobotState& s) { return to_numpy(s.M); })
+      .def_property_readonly("bias", [](const RobotState& s) { return to_numpy(s.bias); })
+      .def_property_readonly("q_min", [](const RobotState& s) { return to_numpy(s.q_min); })
+      .def_property_readonly("q_max", [](const RobotState& s) { return to_numpy(s.q_max); })
+      .def_property_readonly("tau_max", [](const RobotState& s) { return to_numpy(s.tau_max); })
+      .def_property_readonly("p_WP", [](const RobotState& s) { return to_numpy(s.p_WP); })
+      .def_property_readonly("R_WP", [](const RobotState& s) { return to_numpy(s.R_WP); })
+      .def_property_readonly("J_WP", [](const RobotState& s) { return to_numpy(s.J_WP); })
+      .def_property_readonly("Jdot_qd_WP", [](const RobotState& s) { return to_numpy(s.Jdot_qd_WP); })
+      .def_property_readonly("V_WP", [](const RobotState& s) { return to_numpy(s.V_WP); })
+      .def_property_readonly("p_WA", [](const RobotState& s) { return to_numpy(s.p_WA); })
+      .def_property_readonly("R_WA", [](const RobotState& s) { return to_numpy(s.R_WA); })
+      .def_property_readonly("F_raw_A", [](const RobotState& s) { return to_numpy(s.F_raw_A); })
+      .def_property_readonly("F_ext_A", [](const RobotState& s) { return to_numpy(s.F_ext_A); })
+      .def_property_readonly("F_ext_P_W", [](const RobotState& s) { return to_numpy(s.F_ext_P_W); });
+
+  py::class_<MujocoAdapter>(m, "MujocoAdapter",
+                            "Reads a RobotState from MjData (the only layer that reads MuJoCo).")
+      .def(py::init([](const py::object& model) { return new MujocoAdapter(model_ptr(model)); }),
+           py::arg("model"), py::keep_alive<1, 2>())
+      .def_property(
+          "control_point", [](const MujocoAdapter& a) { return to_numpy(a.control_point()); },
+          [](MujocoAdapter& a, const py::object& p) { a.set_control_point(as_vec<3>("control_point", p)); },
+          "Control point {p}: offset from the tip site in the tip frame {t} (m), shape (3,).")
+      .def_property_readonly("tool_mass", [](const MujocoAdapter& a) { return a.tool_gravity().mass; })
+      .def_property_readonly("tool_com_A", [](const MujocoAdapter& a) { return to_numpy(a.tool_gravity().com_A); })
+      .def("read",
+           [](MujocoAdapter& a, const py::object& model, const py::object& data) {
+             RobotState s;
+             a.read(model_ptr(model), data_ptr(data), s);
+             return s;
+           },
+           py::arg("model"), py::arg("data"),
+           "RobotState from data (needs its position and velocity stages, e.g. after mj_step1).");
+
+  py::class_<Monitor>(m, "Monitor", "Ends a phase when its condition holds.")
+      .def_property_readonly("label", &Monitor::label);
+  py::enum_<WrenchSignal>(m, "WrenchSignal")
+      .value("SENSOR", WrenchSignal::kSensor)
+      .value("CONTROL_POINT_WORLD", WrenchSignal::kControlPointW);
+  py::class_<WrenchThresholdMonitor, Monitor>(m, "WrenchThresholdMonitor")
+      .def(py::init<std::string, WrenchSignal, int, double, bool, int>(), py::kw_only(), py::arg("label"),
+           py::arg("signal"), py::arg("component"), py::arg("threshold"), py::arg("above") = true,
+           py::arg("hold_ticks") = 1,
+           "component: 0..5 of the wrench, -1 |force|, -2 |torque|; triggers after hold_ticks ticks.");
+  py::class_<JointLimitMonitor, Monitor>(m, "JointLimitMonitor")
+      .def(py::init<std::string, double>(), py::kw_only(), py::arg("label"), py::arg("margin"));
+  py::class_<TravelMonitor, Monitor>(m, "TravelMonitor")
+      .def(py::init([](std::string label, const py::object& direction, double distance) {
+             return new TravelMonitor(std::move(label), as_vec<3>("direction", direction), distance);
+           }),
+           py::kw_only(), py::arg("label"), py::arg("direction"), py::arg("distance"));
+
+  py::class_<ForceSource>(m, "ForceSource", "Adds generalized forces inside every physics step.");
+  py::class_<BodyWrenchSource, ForceSource>(m, "BodyWrenchSource")
+      .def(py::init([](const py::object& model, int body, const py::object& force, const py::object& torque,
+                       const py::object& point) {
+             return new BodyWrenchSource(model_ptr(model), body, as_vec<3>("force", force),
+                                         as_vec<3>("torque", torque), as_vec<3>("point", point));
+           }),
+           py::kw_only(), py::arg("model"), py::arg("body"), py::arg("force"), py::arg("torque"),
+           py::arg("point"), py::keep_alive<1, 2>(),
+           "Constant wrench on `body`: force, torque in {w}; force applied at `point` (body frame).");
+
+  py::class_<PhaseOutcome>(m, "PhaseOutcome")
+      .def_property_readonly("reason", [](const PhaseOutcome& o) { return reason_name(o.reason); })
+      .def_readonly("monitor", &PhaseOutcome::monitor)
+      .def_readonly("label", &PhaseOutcome::label)
+      .def_readonly("detail", &PhaseOutcome::detail)
+      .def_readonly("ticks", &PhaseOutcome::ticks)
+      .def_readonly("t_start", &PhaseOutcome::t_start)
+      .def_readonly("t_end", &PhaseOutcome::t_end)
+      .def("__repr__", [](const PhaseOutcome& o) {
+        return "PhaseOutcome(reason='" + std::string(reason_name(o.reason)) + "', label='" + o.label +
+               "', ticks=" + std::to_string(o.ticks) + ", t_end=" + std::to_string(o.t_end) + ")";
+      });
+
+  m.attr("LOG_COLUMNS") = py::cast(log_column_names());
+
+  py::class_<PyRunner>(m, "Runner", R"doc(The 1 kHz phase loop in C++ (see runner.hpp).
+
+Runner(model, data, control_period=0.001): control_period must be an integer multiple of
+model.opt.timestep. Keeps model and data alive.)doc")
+      .def(py::init([](const py::object& model, const py::object& data, double control_period) {
+             auto r = new PyRunner;
+             r->model = model;
+             r->data = data;
+             r->runner = std::make_unique<Runner>(model_ptr(model), data_ptr(data),
+                                                  as_finite("control_period", control_period));
+             return r;
+           }),
+           py::arg("model"), py::arg("data"), py::arg("control_period") = 1e-3)
+      .def_property_readonly("substeps", [](const PyRunner& r) { return r.runner->substeps(); })
+      .def_property_readonly("control_period", [](const PyRunner& r) { return r.runner->control_period(); })
+      .def_property(
+          "control_point", [](const PyRunner& r) { return to_numpy(r.runner->adapter().control_point()); },
+          [](PyRunner& r, const py::object& p) {
+            r.runner->adapter().set_control_point(as_vec<3>("control_point", p));
+          },
+          "Control point {p}: offset from the tip site in the tip frame {t} (m), shape (3,).")
+      .def_property_readonly("adapter", [](PyRunner& r) -> MujocoAdapter& { return r.runner->adapter(); },
+                             py::return_value_policy::reference_internal)
+      .def("add_force_source",
+           [](PyRunner& r, const py::object& src) {
+             if (!py::isinstance<ForceSource>(src)) throw py::type_error("source must be a ForceSource");
+             r.sources.push_back(src);
+             r.runner->add_force_source(src.cast<ForceSource*>());
+           },
+           py::arg("source"))
+      .def("clear_force_sources",
+           [](PyRunner& r) {
+             r.runner->clear_force_sources();
+             r.sources.clear();
+           })
+      .def("run",
+           [](PyRunner& r, Controller& controller, const py::list& monitors, double duration, int log_every) {
+             auto mons = r.monitors_from(monitors);
+             const PhaseOptions o = options(duration, log_every);
+             PhaseOutcome out;
+             {
+               py::gil_scoped_release release;
+               out = r.runner->run(controller, mons, o);
+             }
+             return out;
+           },
+           py::kw_only(), py::arg("controller"), py::arg("monitors") = py::list(), py::arg("duration"),
+           py::arg("log_every") = 1, "Run one phase in C++ with the GIL released; returns a PhaseOutcome.")
+      .def("begin",
+           [](PyRunner& r, const py::object& controller, const py::list& monitors, double duration,
+              int log_every) {
+             if (!py::isinstance<Controller>(controller)) throw py::type_error("controller must be a Controller");
+             auto mons = r.monitors_from(monitors);
+             r.phase_keep = {controller, monitors};
+             r.runner->begin(*controller.cast<Controller*>(), mons, options(duration, log_every));
+           },
+           py::kw_only(), py::arg("controller"), py::arg("monitors") = py::list(), py::arg("duration"),
+           py::arg("log_every") = 1, "Start a phase to be stepped with tick().")
+      .def("tick", [](PyRunner& r) { return r.runner->tick(); },
+           "One control tick; False once the phase has ended.")
+      .def_property_readonly("outcome", [](const PyRunner& r) { return r.runner->outcome(); })
+      .def_property_readonly("state", [](const PyRunner& r) { return r.runner->state(); })
+      .def_property_readonly("last_tau", [](const PyRunner& r) { return to_numpy(r.runner->last_tau()); })
+      .def_property_readonly(
+          "log",
+          [](const PyRunner& r) {
+            const long n = r.runner->log_rows();
+            py::array_t<double> a({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(kLogColumns)});
+            std::copy(r.runner->log().begin(), r.runner->log().begin() + n * kLogColumns, a.mutable_data());
+            return a;
+          },
+          "Log of the last phase, shape (rows, len(LOG_COLUMNS)).");
+}
+
+}  // namespace screwsim::bind

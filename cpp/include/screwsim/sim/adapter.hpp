@@ -1,0 +1,71 @@
+// The one layer that reads MuJoCo: resolves the scene's names once, then fills a RobotState
+// from mjData every control tick without allocating.
+#pragma once
+
+#include <mujoco/mujoco.h>
+
+#include <string>
+#include <vector>
+
+#include "screwsim/notation.hpp"
+#include "screwsim/sim/robot_state.hpp"
+
+namespace screwsim {
+
+// Indices of the scene's named elements in an mjModel (resolved once).
+struct SceneIndex {
+  int arm_qpos[kArmDof];    // qpos address of j1..j7
+  int arm_dof[kArmDof];     // dof address of j1..j7
+  int arm_actuator[kArmDof];
+  int tool_body = -1;       // "screwdriver": the body below the F/T measuring plane
+  int ft_site = -1;         // "ft" = frame {a}
+  int tip_site = -1;        // "tip" = frame {t}
+  int ft_force_adr = -1;    // sensordata address of the force sensor (3)
+  int ft_torque_adr = -1;   // sensordata address of the torque sensor (3)
+  int screw_body = -1;      // -1 when the scene has no screw
+  int screw_qpos = -1;      // qpos address of the screw's free joint, -1 if none
+
+  // Throws std::invalid_argument naming the missing element.
+  static SceneIndex resolve(const mjModel* m);
+};
+
+// Gravity compensation of the F/T reading (paper II-A): the tool below the measuring plane
+// has mass m_tool and centre of mass c (in {a}). Held still with no contact, the sensor reads
+// the support of that weight, F_static_A = [-m R_AW g; c x (-m R_AW g)]. The external wrench
+// on the tool is then rho_a = -(F_raw_A - F_static_A).
+struct ToolGravity {
+  double mass = 0.0;                     // kg
+  Vector3 com_A = Vector3::Zero();       // m, in {a}
+  Vector3 gravity_W{0.0, 0.0, -9.81};    // m/s^2
+  Vector6 static_reading(const Matrix3& R_WA) const;
+};
+
+class MujocoAdapter {
+ public:
+  // m must outlive the adapter. Computes the tool's mass and CoM from the model.
+  explicit MujocoAdapter(const mjModel* m);
+
+  const SceneIndex& index() const { return index_; }
+  const ToolGravity& tool_gravity() const { return gravity_; }
+  void set_tool_gravity(const ToolGravity& g) { gravity_ = g; }
+
+  // Control point {p}: offset from the tip site, expressed in {t} (m).
+  void set_control_point(const Vector3& p_TP_T) { p_TP_T_ = p_TP_T; }
+  const Vector3& control_point() const { return p_TP_T_; }
+
+  // Fill `s` from d. Requires d's position and velocity stages (e.g. after mj_step1 or
+  // mj_forward); the force/torque sensors hold the values of the last acceleration stage.
+  void read(const mjModel* m, const mjData* d, RobotState& s);
+  void read_truth(const mjData* d, SceneTruth& t) const;
+
+ private:
+  SceneIndex index_;
+  ToolGravity gravity_;
+  Vector3 p_TP_T_ = Vector3::Zero();
+  std::vector<mjtNum> fullM_;   // nv x nv
+  std::vector<mjtNum> jac_;     // 6 x nv (jacp then jacr)
+  std::vector<mjtNum> jacdot_;  // 6 x nv
+  Vector7 q_min_, q_max_, tau_max_;
+};
+
+}  // namespace screwsim
