@@ -149,6 +149,18 @@ void bind_sim(py::module_& m) {
 
   m.attr("LOG_COLUMNS") = py::cast(log_column_names());
 
+  m.def(
+      "step_bare",
+      [](const py::object& model, const py::object& data, long n) {
+        if (n < 0) throw py::value_error("n must be >= 0, got " + std::to_string(n));
+        const mjModel* mp = model_ptr(model);
+        mjData* dp = data_ptr(data);
+        py::gil_scoped_release release;
+        for (long i = 0; i < n; ++i) mj_step(mp, dp);
+      },
+      py::arg("model"), py::arg("data"), py::arg("n"),
+      "n bare mj_step calls in C with the GIL released (the benchmarks' baseline).");
+
   py::class_<PyRunner>(m, "Runner", R"doc(The 1 kHz phase loop in C++ (see runner.hpp).
 
 Runner(model, data, control_period=0.001): control_period must be an integer multiple of

@@ -58,7 +58,13 @@ class ToolSpec:
 
     The sensor's facts are those of an ATI Mini45 (diameter 45 mm, height 15.7 mm,
     92 g), half its mass on each side of the measuring plane. The screwdriver is a
-    plastic handle, a steel shaft and a flat blade.
+    plastic handle, a steel shaft and a flat blade; the default blade is the ISO 2380
+    1.6 x 10 mm size for 2 mm slots (0.4 mm clearance, so the tilted tip can wedge about
+    1 mm into the slot: (w - t / cos eta) / tan eta).
+
+    The default length (flange to tip 0.30 m) balances the margins of joints 4 and 6 over the
+    paper's workspace (a vertical tool 0.3 m in front of the base folds the elbow when the tool
+    is short and bends the wrist when it is long; see docs/MODEL.md).
 
     Attributes:
         blade_width: width of the blade's bottom edge, along tool x (m).
@@ -70,14 +76,14 @@ class ToolSpec:
         sensor_radius, sensor_height, sensor_mass: F/T sensor body (m, m, kg).
     """
 
-    blade_width: float = 6.0e-3
-    blade_thickness: float = 1.90e-3
+    blade_width: float = 10.0e-3
+    blade_thickness: float = 1.60e-3
     blade_length: float = 8.0e-3
     edge_radius: float = 5.0e-5
     shaft_radius: float = 3.0e-3
-    shaft_length: float = 0.100
+    shaft_length: float = 0.180
     handle_radius: float = 0.0125
-    handle_length: float = 0.090
+    handle_length: float = 0.100
     handle_mass: float = 0.060
     sensor_radius: float = 0.0225
     sensor_height: float = 0.0157
@@ -313,7 +319,10 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     screw.add_site(name="screw_head", pos=[0, 0, z_axis_len], size=[0.0005, 0, 0], group=4)
     if cfg.hold_screw:
         eq = spec.add_equality(name="temporary_screw_hold", type=mujoco.mjtEq.mjEQ_WELD,
-                               objtype=mujoco.mjtObj.mjOBJ_BODY, name1="screw", name2="world")
+                               objtype=mujoco.mjtObj.mjOBJ_BODY, name1="world", name2="screw")
+        data = [0.0] * len(eq.data)  # anchor 0, relpose 0: weld the pose at qpos0
+        data[10] = 1.0               # torquescale
+        eq.data = data
         eq.solref = [2.0 * cfg.timestep, 1.0]
 
 

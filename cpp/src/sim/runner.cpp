@@ -1,5 +1,6 @@
 #include "screwsim/sim/runner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -37,17 +38,20 @@ BodyWrenchSource::BodyWrenchSource(const mjModel* m, int body, const Vector3& fo
     throw std::invalid_argument("force, torque and point must be finite");
 }
 
-void BodyWrenchSource::apply(const mjModel* m, const mjData* d, mjtNum* qfrc) {
+void BodyWrenchSource::apply(const mjModel*, const mjData* d, mjtNum*, mjtNum* xfrc) {
   const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> R(d->xmat + 9 * body_);
   const Eigen::Map<const Vector3> p(d->xpos + 3 * body_);
-  Vector3 point = p + R * point_B_;
-  Vector3 f = force_, t = torque_;
-  mj_applyFT(m, const_cast<mjData*>(d), f.data(), t.data(), point.data(), body_, qfrc);
+  const Eigen::Map<const Vector3> com(d->xipos + 3 * body_);
+  const Vector3 point = p + R * point_B_;
+  Eigen::Map<Vector6> w(xfrc + 6 * body_);
+  w.head<3>() += force_;
+  w.tail<3>() += torque_ + (point - com).cross(force_);
 }
 
 Runner::Runner(const mjModel* m, mjData* d, double control_period)
     : m_(m), d_(d), adapter_(m), control_period_(control_period), qfrc_ext_(static_cast<size_t>(m->nv)),
-      qfrc_saved_(static_cast<size_t>(m->nv)) {
+      qfrc_saved_(static_cast<size_t>(m->nv)), xfrc_ext_(static_cast<size_t>(6 * m->nbody)),
+      xfrc_saved_(static_cast<size_t>(6 * m->nbody)) {
   const double dt = m->opt.timestep;
   if (!(control_period > 0.0) || !std::isfinite(control_period))
     throw std::invalid_argument("control_period must be finite and > 0");
@@ -169,15 +173,22 @@ bool Runner::tick() {
       if (outcome_.ticks % options_.log_every == 0) write_log_row();
     }
     if (!sources_.empty()) {
-      for (int i = 0; i < nv; ++i) qfrc_ext_[i] = 0.0;
-      for (ForceSource* s : sources_) s->apply(m_, d_, qfrc_ext_.data());
       // add the sources' forces for this step only; restore what the user had set
+      const int nx = 6 * static_cast<int>(m_->nbody);
+      std::fill(qfrc_ext_.begin(), qfrc_ext_.end(), 0.0);
+      std::fill(xfrc_ext_.begin(), xfrc_ext_.end(), 0.0);
+      for (ForceSource* s : sources_) s->apply(m_, d_, qfrc_ext_.data(), xfrc_ext_.data());
       for (int i = 0; i < nv; ++i) {
         qfrc_saved_[i] = d_->qfrc_applied[i];
         d_->qfrc_applied[i] += qfrc_ext_[i];
       }
+      for (int i = 0; i < nx; ++i) {
+        xfrc_saved_[i] = d_->xfrc_applied[i];
+        d_->xfrc_applied[i] += xfrc_ext_[i];
+      }
       mj_step2(m_, d_);
-      for (int i = 0; i < nv; ++i) d_->qfrc_applied[i] = qfrc_saved_[i];
+      std::copy(qfrc_saved_.begin(), qfrc_saved_.end(), d_->qfrc_applied);
+      std::copy(xfrc_saved_.begin(), xfrc_saved_.end(), d_->xfrc_applied);
     } else {
       mj_step2(m_, d_);
     }

@@ -29,20 +29,23 @@
 
 namespace screwsim {
 
-// Adds generalized forces to qfrc (length nv) for one physics step.
+// Adds forces for one physics step: generalized forces to qfrc (nv), and/or Cartesian
+// wrenches to xfrc (nbody x 6, like mjData.xfrc_applied: [force; torque] in {w} at the body's
+// centre of mass). Forces on the tool must go through xfrc to be seen by the F/T sensor
+// (MuJoCo's force/torque sensors see Cartesian external forces, not qfrc_applied).
 class ForceSource {
  public:
   virtual ~ForceSource() = default;
-  virtual void apply(const mjModel* m, const mjData* d, mjtNum* qfrc) = 0;
+  virtual void apply(const mjModel* m, const mjData* d, mjtNum* qfrc, mjtNum* xfrc) = 0;
 };
 
 // A constant wrench on a body, force and torque in {w}, force applied at a point fixed in the
-// body (given in the body frame).
+// body (given in the body frame). Written to xfrc, so a sensor above the body sees it.
 class BodyWrenchSource final : public ForceSource {
  public:
   BodyWrenchSource(const mjModel* m, int body, const Vector3& force_W, const Vector3& torque_W,
                    const Vector3& point_B);
-  void apply(const mjModel* m, const mjData* d, mjtNum* qfrc) override;
+  void apply(const mjModel* m, const mjData* d, mjtNum* qfrc, mjtNum* xfrc) override;
 
  private:
   int body_;
@@ -115,7 +118,7 @@ class Runner {
   double control_period_;
   int substeps_;
   std::vector<ForceSource*> sources_;
-  std::vector<mjtNum> qfrc_ext_, qfrc_saved_;
+  std::vector<mjtNum> qfrc_ext_, qfrc_saved_, xfrc_ext_, xfrc_saved_;
 
   // phase
   Controller* controller_ = nullptr;

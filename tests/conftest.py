@@ -1,0 +1,31 @@
+"""Shared fixtures: the default scene and a posture with the tool above the screw head."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import screwsim
+from screwsim.posture import solve_posture, tool_down_rotation
+from screwsim.sim import Simulation
+
+
+@pytest.fixture(scope="session")
+def default_scene_config():
+    return screwsim.SceneConfig()
+
+
+@pytest.fixture
+def sim():
+    """A fresh simulation of the default scene."""
+    return Simulation(screwsim.build_scene())
+
+
+@pytest.fixture(scope="session")
+def above_head_posture():
+    """Joint angles with the tip 20 mm above the head centre, tilted by pi/10."""
+    scene = screwsim.build_scene()
+    p = np.array(scene.config.head_position) + [0.0, 0.0, 0.02]
+    return solve_posture(scene.model, p, tool_down_rotation(tilt=math.pi / 10))
