@@ -1,5 +1,6 @@
 // screwsim._core: the private native module. The public API is the Python package.
 #include "common.hpp"
+#include "screwsim/sim/plugins.hpp"
 
 #ifndef SCREWSIM_VERSION_INFO
 #define SCREWSIM_VERSION_INFO "dev"
@@ -11,6 +12,9 @@ PYBIND11_MODULE(_core, m) {
   // The MuJoCo headers this module was compiled against, and the library it loaded.
   m.attr("MJ_VERSION_HEADER") = mjVERSION_HEADER;
   m.def("mj_version", [] { return mj_version(); }, "mj_version() of the loaded libmujoco");
+  // engine plugins must be registered before a model that uses them is compiled
+  screwsim::register_plugins();
+  m.attr("FRICTION_PLUGIN") = screwsim::kFrictionPluginName;
   screwsim::bind::bind_sim(m);
   screwsim::bind::bind_control(m);
   screwsim::bind::bind_thread(m);

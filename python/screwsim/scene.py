@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from . import _validate as v
+from ._native import core as _core  # registers screwsim's MuJoCo plugins before compiling
 from .screws import STEEL_DENSITY, ScrewSpec
 
 # collision bitmasks
@@ -118,8 +119,11 @@ class SceneConfig:
         timestep: physics time step (s), in (0, control_period]; control_period must be an
             integer multiple of it.
         control_period: controller period (s); the paper's controllers run at 1 kHz.
-        contact_friction: Coulomb friction between blade, head and substrate.
-        bearing_friction: Coulomb friction between the head's underside and the substrate.
+        contact_friction: Coulomb friction between blade, head and substrate (applied by the
+            screwsim.friction plugin, regularized below ``friction_velocity_eps``).
+        bearing_friction: Coulomb friction between the head's underside and the substrate
+            (MuJoCo's own, implicit: it must stick under the clamp load).
+        friction_velocity_eps: slip speed below which the tool's friction is viscous (m/s).
         hold_screw: hold the screw with a weld (``temporary_screw_hold``) until the thread model
             holds it. Temporary: see issue 3.
     """
@@ -134,6 +138,7 @@ class SceneConfig:
     control_period: float = 1.0e-3
     contact_friction: float = 0.3
     bearing_friction: float = 0.15
+    friction_velocity_eps: float = 1.0e-4
     hold_screw: bool = True
 
     def __post_init__(self):
@@ -154,6 +159,7 @@ class SceneConfig:
                              f"an integer number of times, got {self.timestep}")
         v.real("contact_friction", self.contact_friction, low=0.0, high=2.0)
         v.real("bearing_friction", self.bearing_friction, low=0.0, high=2.0)
+        v.real("friction_velocity_eps", self.friction_velocity_eps, low=1e-7, high=0.1)
         if self.tool.blade_thickness >= self.screw.slot_width:
             raise ValueError(f"tool.blade_thickness must be less than screw.slot_width="
                              f"{self.screw.slot_width}, got {self.tool.blade_thickness}")
@@ -189,8 +195,10 @@ class Scene:
         return np.array(self.config.head_position)
 
 
-def _contact(geom, cfg: SceneConfig, friction: float):
-    geom.condim = 3
+def _contact(geom, cfg: SceneConfig, friction: float, condim: int = 1):
+    """Contact parameters for millimetre parts. condim 1 (frictionless in MuJoCo) marks a
+    contact whose Coulomb friction the screwsim.friction plugin applies (see plugins.hpp)."""
+    geom.condim = condim
     geom.friction = [friction, 0.005, 0.0001]
     geom.solref = [2.0 * cfg.timestep, 1.0]
     geom.solimp = [0.95, 0.99, 1.0e-4, 0.5, 2.0]
@@ -315,7 +323,8 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                            pos=[r_b * math.cos(a), r_b * math.sin(a), sc.length + r_sph],
                            density=0.0, rgba=[0.4, 0.4, 0.4, 1], group=3)
         g.contype, g.conaffinity = _BEARING, 0
-        _contact(g, cfg, cfg.bearing_friction)
+        # MuJoCo's implicit friction here: the bearing must stick under the clamp load
+        _contact(g, cfg, cfg.bearing_friction, condim=3)
     screw.add_site(name="screw_head", pos=[0, 0, z_axis_len], size=[0.0005, 0, 0], group=4)
     if cfg.hold_screw:
         eq = spec.add_equality(name="temporary_screw_hold", type=mujoco.mjtEq.mjEQ_WELD,
@@ -400,6 +409,11 @@ def build_scene(config: SceneConfig | None = None, **overrides) -> Scene:
     _add_screw(spec, cfg)
     _add_substrate(spec, cfg)
     _add_sensors(spec)
+    spec.activate_plugin(_core.FRICTION_PLUGIN)
+    plugin = spec.add_plugin(name="contact_friction", plugin_name=_core.FRICTION_PLUGIN,
+                             active=True)
+    plugin.config = {"velocity_eps": repr(cfg.friction_velocity_eps), "stability": "0.5",
+                     "tool_body": "screwdriver"}
     model = spec.compile()
     data = mujoco.MjData(model)
     return Scene(config=cfg, spec=spec, model=model, data=data)

@@ -144,18 +144,22 @@ def test_runner_releases_the_gil(above_head_posture):
     def spin():
         while not stop.is_set():
             counter[0] += 1
-            time.sleep(0)
+            time.sleep(0.0005)
 
     t = threading.Thread(target=spin)
     t.start()
     try:
+        time.sleep(0.01)
         before = counter[0]
-        sim.run(pd(above_head_posture), duration=1.0)
+        t0 = time.perf_counter()
+        sim.run(pd(above_head_posture), duration=10.0, log_every=100)
+        wall = time.perf_counter() - t0
         during = counter[0] - before
     finally:
         stop.set()
         t.join()
-    assert during > 100
+    # with the GIL held the other thread could not run at all until the phase ends
+    assert wall > 0.05 and during > 10
 
 
 @pytest.mark.parametrize(

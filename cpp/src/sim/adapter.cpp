@@ -1,5 +1,7 @@
 #include "screwsim/sim/adapter.hpp"
 
+#include "screwsim/sim/plugins.hpp"
+
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -45,6 +47,8 @@ SceneIndex SceneIndex::resolve(const mjModel* m) {
     const int jnt = static_cast<int>(m->body_jntadr[idx.screw_body]);
     if (jnt >= 0 && m->jnt_type[jnt] == mjJNT_FREE) idx.screw_qpos = static_cast<int>(m->jnt_qposadr[jnt]);
   }
+  const int fp = find_plugin_instance(m, kFrictionPluginName);
+  if (fp >= 0) idx.friction_state = static_cast<int>(m->plugin_stateadr[fp]);
   return idx;
 }
 
@@ -122,6 +126,16 @@ void MujocoAdapter::read(const mjModel* m, const mjData* d, RobotState& s) {
   s.p_WA = Eigen::Map<const Vector3>(d->site_xpos + 3 * fs);
   s.F_raw_A.head<3>() = Eigen::Map<const Vector3>(d->sensordata + index_.ft_force_adr);
   s.F_raw_A.tail<3>() = Eigen::Map<const Vector3>(d->sensordata + index_.ft_torque_adr);
+  if (index_.friction_state >= 0) {
+    // friction on the tool, [f; tau about the tool body's origin] in {w}, moved to {a}
+    const mjtNum* w = d->plugin_state + index_.friction_state;
+    const Vector3 f_W(w[0], w[1], w[2]);
+    const Vector3 tau_O_W(w[3], w[4], w[5]);
+    const Eigen::Map<const Vector3> p_WO(d->xpos + 3 * index_.tool_body);
+    const Vector3 tau_A_W = tau_O_W + (p_WO - s.p_WA).cross(f_W);
+    s.F_raw_A.head<3>() -= s.R_WA.transpose() * f_W;
+    s.F_raw_A.tail<3>() -= s.R_WA.transpose() * tau_A_W;
+  }
   s.F_ext_A = -(s.F_raw_A - gravity_.static_reading(s.R_WA));
   const Vector3 f_W = s.R_WA * s.F_ext_A.head<3>();
   // moment transfer from {a} to {p}: tau_P = tau_A + (p_A - p_P) x f

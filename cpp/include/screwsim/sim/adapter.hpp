@@ -24,6 +24,7 @@ struct SceneIndex {
   int ft_torque_adr = -1;   // sensordata address of the torque sensor (3)
   int screw_body = -1;      // -1 when the scene has no screw
   int screw_qpos = -1;      // qpos address of the screw's free joint, -1 if none
+  int friction_state = -1;  // plugin_state address of screwsim.friction's tool wrench, -1 if none
 
   // Throws std::invalid_argument naming the missing element.
   static SceneIndex resolve(const mjModel* m);
@@ -55,6 +56,9 @@ class MujocoAdapter {
 
   // Fill `s` from d. Requires d's position and velocity stages (e.g. after mj_step1 or
   // mj_forward); the force/torque sensors hold the values of the last acceleration stage.
+  // F_raw_A is what a physical sensor reads: MuJoCo's force/torque sensors, minus the
+  // friction wrench that screwsim.friction applied to the tool as generalized forces
+  // (which MuJoCo's sensors cannot see; see plugins.hpp).
   void read(const mjModel* m, const mjData* d, RobotState& s);
   void read_truth(const mjData* d, SceneTruth& t) const;
 
