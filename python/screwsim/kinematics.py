@@ -21,14 +21,15 @@ def tool_down(*, yaw: float = 0.0, tilt: float = 0.0) -> np.ndarray:
     """R_WT, shape (3, 3), of a tool pointing down (tool z = world -z).
 
     The tool is turned by ``yaw`` (rad) about world z, then tilted by ``tilt`` (rad) about its
-    own y axis (paper II-A, eta). At ``yaw = 0`` the tool's x axis is world -x.
+    own y axis (paper II-A, eta) so that the blade corner on its +x side (site ``tip_corner``)
+    is the lowest point. At ``yaw = 0, tilt = 0`` the tool's x axis is world -x.
     """
     v.real("yaw", yaw)
     v.real("tilt", tilt)
     c, s = math.cos(yaw), math.sin(yaw)
     Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     flip = np.diag([-1.0, 1.0, -1.0])  # pi about y: z down, x towards the robot
-    ct, st = math.cos(tilt), math.sin(tilt)
+    ct, st = math.cos(-tilt), math.sin(-tilt)
     Ry = np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
     return Rz @ flip @ Ry
 
@@ -60,23 +61,37 @@ def site_pose(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, *,
 
 def solve_ik(model: mujoco.MjModel, p_target, R_target, *, site: str = "tip",
              offset=(0.0, 0.0, 0.0), q_seed=None, q_nominal=None, tol: float = 1e-10,
-             max_iter: int = 400) -> np.ndarray:
-    """Joint angles (7,) placing the point ``offset`` of ``site`` at p_target (3,), m, with
-    the site's orientation R_target (3, 3).
+             max_iter: int = 400, restarts: int = 16) -> np.ndarray:
+    """Joint angles (7,) placing the point ``offset`` (3,), m, of ``site`` at p_target (3,), m,
+    with the site's orientation R_target (3, 3).
 
-    Raises ``ValueError`` if no solution within the joint limits reaches ``tol`` (squared
-    pose error, m^2 + rad^2).
+    Starts from ``q_seed`` (default: ``q_nominal``, itself defaulting to NOMINAL_POSTURE), then
+    from ``restarts`` deterministic random postures. Raises ``ValueError`` if none reaches
+    ``tol`` (squared pose error, m^2 + rad^2) within the joint limits.
     """
     p_target = v.vector("p_target", p_target, 3)
     R_target = np.asarray(R_target, float)
     if R_target.shape != (3, 3):
         raise ValueError(f"R_target must have shape (3, 3), got {R_target.shape}")
     q_nom = NOMINAL_POSTURE if q_nominal is None else v.vector("q_nominal", q_nominal, 7)
-    q = q_nom.copy() if q_seed is None else v.vector("q_seed", q_seed, 7).copy()
+    first = q_nom.copy() if q_seed is None else v.vector("q_seed", q_seed, 7).copy()
+    jids = [model.joint(f"j{i}").id for i in range(1, 8)]
+    lo, hi = model.jnt_range[jids, 0], model.jnt_range[jids, 1]
+    rng = np.random.default_rng(0)
+    seeds = [first] + [q_nom + rng.uniform(-0.8, 0.8, 7) for _ in range(restarts)]
     data = mujoco.MjData(model)
-    qadr, dadr = arm_indices(model)
-    lo = model.jnt_range[[model.joint(f"j{i}").id for i in range(1, 8)], 0]
-    hi = model.jnt_range[[model.joint(f"j{i}").id for i in range(1, 8)], 1]
+    best = (np.inf, None)
+    for seed in seeds:
+        q, err = _dls(model, data, p_target, R_target, site, offset, np.clip(seed, lo, hi), q_nom,
+                      lo, hi, tol, max_iter)
+        if err < tol:
+            return q
+        best = min(best, (err, q), key=lambda b: b[0])
+    raise ValueError(f"solve_ik found no solution: squared pose error {best[0]:.3g} > tol {tol:.3g}")
+
+
+def _dls(model, data, p_target, R_target, site, offset, q, q_nom, lo, hi, tol, max_iter):
+    _, dadr = arm_indices(model)
     sid = model.site(site).id
     body = model.site_bodyid[sid]
     jacp = np.zeros((3, model.nv))
@@ -87,12 +102,11 @@ def solve_ik(model: mujoco.MjModel, p_target, R_target, *, site: str = "tip",
         e = np.concatenate([p_target - p, _rot_error(R_target, R)])
         err = float(e @ e)
         if err < tol:
-            return q
+            break
         mujoco.mj_jac(model, data, jacp, jacr, p, body)
         J = np.vstack([jacp[:, dadr], jacr[:, dadr]])
         lam = 1e-6 + 1e-2 * min(err, 1.0)
-        JJt = J @ J.T + lam * np.eye(6)
-        dq = J.T @ np.linalg.solve(JJt, e)
+        dq = J.T @ np.linalg.solve(J @ J.T + lam * np.eye(6), e)
         # secondary task: towards the nominal posture, in the null space of J
         Jp = J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(6), J)
         dq += 0.1 * (np.eye(7) - Jp) @ (q_nom - q)
@@ -100,7 +114,7 @@ def solve_ik(model: mujoco.MjModel, p_target, R_target, *, site: str = "tip",
         if step > 0.3:
             dq *= 0.3 / step
         q = np.clip(q + dq, lo + 1e-3, hi - 1e-3)
-    raise ValueError(f"solve_ik found no solution: squared pose error {err:.3g} > tol {tol:.3g}")
+    return q, err
 
 
 def _rot_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:

@@ -12,7 +12,9 @@
 //
 // With the surface still, the applied force obeys f = f_cmd + d (d: any unmodelled force), so
 // the error decays as  f_e(t) = f_e(0) exp(-t / T_f),  T_f = (1 + kp) / ki.
-// Units: ki 1/s, kp dimensionless, kv 1/s. Paper: ki = 0.5 (T_f = 2 s), kp = 0, kv = 0.
+// Units: ki 1/s, kp dimensionless, kv 1/s. Paper: ki = 0.5 (T_f = 2 s), kp = 0. The paper has no
+// kv ([s xdd]_3 = 0); we default to kv = 20 1/s so that a force axis that loses contact (slides
+// off an edge) moves at a bounded speed f_d / (Lambda kv) instead of accelerating.
 #pragma once
 
 #include <limits>
@@ -25,7 +27,7 @@ namespace screwsim {
 struct ForceServoGains {
   Vector6 ki = Vector6::Constant(0.5);  // 1/s
   Vector6 kp = Vector6::Zero();         // -
-  Vector6 kv = Vector6::Zero();         // 1/s, damping of the motion along force axes
+  Vector6 kv = Vector6::Constant(20.0); // 1/s, damping of the motion along force axes (not in the paper)
   Vector6 integral_limit = Vector6::Constant(std::numeric_limits<double>::infinity());  // N s
 
   void validate(const std::string& prefix) const;  // finite, >= 0; integral_limit > 0 (may be inf)

@@ -87,7 +87,7 @@ struct HybridParams {
   // Per axis: add the paper's "- J_a^T rho_a" (W_i = rho_i) on non-force axes. Impedance axes
   // need it for their target mass m_o to hold.
   std::array<bool, 6> wrench_feedforward{true, true, true, true, true, true};
-  double force_filter_hz = 50.0;  // first-order low-pass of F_ext_P_W, Hz; 0 = raw
+  double force_filter_hz = 20.0;  // first-order low-pass of F_ext_P_W, Hz; 0 = raw (CONTROL.md)
   double screw_pitch = 0.0;       // m per turn; != 0 couples axis 2 to axis 5 (eq. 4)
 
   NullSpaceParams null_space;     // III-C

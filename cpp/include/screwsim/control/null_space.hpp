@@ -21,7 +21,7 @@ namespace screwsim {
 
 struct NullSpaceParams {
   bool posture = true;  // the joint-limit potential on/off
-  double k = 4.0;       // N m / rad^2 (not given in the paper; see CONTROL.md)
+  double k = 10.0;      // N m / rad^2 (not given in the paper; see CONTROL.md)
   double d = 2.0;       // N m s / rad
   NullSpaceProjector projector = NullSpaceProjector::kDynamicallyConsistent;
 
