@@ -33,12 +33,32 @@ py::array_t<double> np(const Eigen::MatrixBase<Derived>& x) {
   return a;
 }
 
-// A (6,) property of a struct S stored in member `field`, named `name` in messages.
+// (6,) that may hold +inf (a limit that is off); shape errors as in as_array.
+Vector6 as_limit6(const char* name, const py::handle& obj) {
+  py::array_t<double, py::array::c_style | py::array::forcecast> a;
+  try {
+    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  } catch (const py::error_already_set&) {
+  }
+  if (!a) throw py::type_error(std::string(name) + " must be an array of numbers");
+  if (a.ndim() != 1 || a.shape(0) != 6)
+    throw py::value_error(std::string(name) + " must have shape (6,), got " + shape_str(a));
+  Vector6 v = Eigen::Map<const Vector6>(a.data());
+  for (int i = 0; i < 6; ++i)
+    if (std::isnan(v[i])) throw py::value_error(std::string(name) + " must not be nan");
+  return v;
+}
+
+// A (6,) property of a struct S stored in member `field`, named `full_name` in messages.
 template <typename C, typename S>
-void vec6_property(C& cls, const char* py_name, Vector6 S::*field, const char* full_name, const char* doc) {
+void vec6_property(C& cls, const char* py_name, Vector6 S::*field, const char* full_name, const char* doc,
+                   bool allow_inf = false) {
   cls.def_property(
       py_name, [field](const S& s) { return np(s.*field); },
-      [field, full_name](S& s, const py::object& v) { s.*field = as_vec<6>(full_name, v); }, doc);
+      [field, full_name, allow_inf](S& s, const py::object& v) {
+        s.*field = allow_inf ? as_limit6(full_name, v) : as_vec<6>(full_name, v);
+      },
+      doc);
 }
 
 AxisMode mode_from(const py::handle& h, int i) {
@@ -156,7 +176,7 @@ void bind_control(py::module_& m) {
     vec6_property(c, "kv", &PoseServoGains::kv, "position.kv", "(6,) 1/s");
     vec6_property(c, "ki", &PoseServoGains::ki, "position.ki", "(6,) 1/s^3");
     vec6_property(c, "integral_limit", &PoseServoGains::integral_limit, "position.integral_limit",
-                  "(6,) m s or rad s, inf = none");
+                  "(6,) m s or rad s, inf = none", true);
   }
   {
     py::class_<ImpedanceParams> c(m, "ImpedanceParams", "Impedance, eq. (2): m_o kg, k_d N s/m, k_s N/m.");
@@ -172,7 +192,7 @@ void bind_control(py::module_& m) {
     vec6_property(c, "kp", &ForceServoGains::kp, "force.kp", "(6,) dimensionless");
     vec6_property(c, "kv", &ForceServoGains::kv, "force.kv", "(6,) 1/s, damping along force axes");
     vec6_property(c, "integral_limit", &ForceServoGains::integral_limit, "force.integral_limit",
-                  "(6,) N s, inf = none");
+                  "(6,) N s, inf = none", true);
   }
   {
     py::class_<AdmittanceParams> c(m, "AdmittanceParams", "Admittance, III-B: M_o kg, K_d N s/m, K_s N/m.");

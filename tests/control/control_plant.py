@@ -12,7 +12,6 @@ Euler steps per tick, the external force re-evaluated each substep.
 from __future__ import annotations
 
 import numpy as np
-
 from screwsim import _core
 
 
@@ -51,7 +50,7 @@ class LinearPlant:
         return self.J @ self.qd
 
     def state(self):
-        x, v = self.x, self.v
+        x, _v = self.x, self.v
         return _core.make_robot_state(
             q=self.q, qd=self.qd, M=self.M, bias=self.bias, J_WP=self.J, Jdot_qd_WP=np.zeros(6),
             p_WP=x[:3], R_WP=_exp(x[3:]), F_ext_P_W=self.F_ext, q_min=np.full(7, -10.0),
@@ -73,7 +72,7 @@ class LinearPlant:
         self.F_ext = np.asarray(self.external(self.x, self.v, self.t), float)
         s = self.state()
         controller.reset(s)
-        n = int(round(duration / dt))
+        n = round(duration / dt)
         for _ in range(n):
             s = self.state()
             tau = controller.compute(s, dt)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from control_plant import LinearPlant
-
 from screwsim import control as C
 
 MODES = ("position", "position", "force", "position", "position", "position")

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import pytest
-
 import screwsim
 from screwsim import _core
 from screwsim.kinematics import NOMINAL_POSTURE, arm_indices

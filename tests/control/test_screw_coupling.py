@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 from control_plant import LinearPlant
-
 from screwsim import _core
 from screwsim import control as C
 

@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 from control_plant import LinearPlant
-
 from screwsim import _core
 from screwsim import control as C
 
@@ -51,7 +50,7 @@ def test_euler_rate_matrix_maps_angle_rates_to_angular_velocity():
         phi = rng.uniform(-1.2, 1.2, 3)
         rate = rng.normal(size=3)
         h = 1e-6
-        R = lambda p: Rz(p[2]) @ Ry(p[1]) @ Rx(p[0])  # noqa: E731
+        R = lambda p: Rz(p[2]) @ Ry(p[1]) @ Rx(p[0])
         Rd = (R(phi + h * rate) - R(phi - h * rate)) / (2 * h)
         W = Rd @ R(phi).T  # [omega]x in the fixed frame
         omega = np.array([W[2, 1], W[0, 2], W[1, 0]])

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
 from screwsim import _core
 from screwsim import control as C
 
@@ -19,38 +18,38 @@ def message(excinfo) -> str:
 
 
 @pytest.mark.parametrize("kwargs, msg", [
-    (dict(position=C.PositionGains(kp=[400, 400, -1, 400, 400, 400])),
+    ({"position": C.PositionGains(kp=[400, 400, -1, 400, 400, 400])},
      "position.kp[2] must be finite and >= 0, got -1"),
-    (dict(position=C.PositionGains(kv=nan)), "position.kv must be finite"),
-    (dict(position=C.PositionGains(kp=[1, 2, 3])), "position.kp must have shape (6,), got (3,)"),
-    (dict(position=C.PositionGains(ki=20000.0)),
+    ({"position": C.PositionGains(kv=nan)}, "position.kv must be finite"),
+    ({"position": C.PositionGains(kp=[1, 2, 3])}, "position.kp must have shape (6,), got (3,)"),
+    ({"position": C.PositionGains(ki=20000.0)},
      "position.ki[0] = 20000 makes the PID unstable: needs kv*kp > ki, kv*kp = 14000"),
-    (dict(position=C.PositionGains(integral_limit=0.0)),
+    ({"position": C.PositionGains(integral_limit=0.0)},
      "position.integral_limit[0] must be > 0 (inf: no limit), got 0"),
-    (dict(impedance=C.ImpedanceGains(m_o=0.0)), "impedance.m_o[0] must be finite and > 0, got 0"),
-    (dict(impedance=C.ImpedanceGains(k_s=np.zeros((6, 1)))),
+    ({"impedance": C.ImpedanceGains(m_o=0.0)}, "impedance.m_o[0] must be finite and > 0, got 0"),
+    ({"impedance": C.ImpedanceGains(k_s=np.zeros((6, 1)))},
      "impedance.k_s must have shape (6,), got (6, 1)"),
-    (dict(force_gains=C.ForceGains(ki=[0.5, 0.5, -0.5, 0.5, 0.5, 0.5])),
+    ({"force_gains": C.ForceGains(ki=[0.5, 0.5, -0.5, 0.5, 0.5, 0.5])},
      "force.ki[2] must be finite and >= 0, got -0.5"),
-    (dict(admittance=C.AdmittanceGains(M_o=[10, 10, 10, -10, 10, 10])),
+    ({"admittance": C.AdmittanceGains(M_o=[10, 10, 10, -10, 10, 10])},
      "admittance.M_o[3] must be finite and > 0, got -10"),
-    (dict(null_space=C.NullSpace(k=-1.0)), "null_space.k must be finite and >= 0, got -1"),
-    (dict(null_space=C.NullSpace(d=nan)), "null_space.d must be a finite number in [-inf, inf], got nan"),
-    (dict(null_space=C.NullSpace(projector="svd")),
+    ({"null_space": C.NullSpace(k=-1.0)}, "null_space.k must be finite and >= 0, got -1"),
+    ({"null_space": C.NullSpace(d=nan)}, "null_space.d must be a finite number in [-inf, inf], got nan"),
+    ({"null_space": C.NullSpace(projector="svd")},
      "null_space.projector must be one of ['dynamically_consistent', 'pseudoinverse'], got 'svd'"),
-    (dict(force_filter_hz=-5.0), "force_filter_hz must be finite and >= 0, got -5"),
-    (dict(blend_time=-0.1), "blend_time must be finite and >= 0, got -0.1"),
-    (dict(modes=("position",) * 5), "modes must have 6 entries (one per task axis), got 5"),
-    (dict(modes=("position", "stiff") + ("position",) * 4),
+    ({"force_filter_hz": -5.0}, "force_filter_hz must be finite and >= 0, got -5"),
+    ({"blend_time": -0.1}, "blend_time must be finite and >= 0, got -0.1"),
+    ({"modes": ("position",) * 5}, "modes must have 6 entries (one per task axis), got 5"),
+    ({"modes": ("position", "stiff") + ("position",) * 4},
      "modes[1] must be 'position', 'impedance', 'force' or 'admittance', got 'stiff'"),
-    (dict(force=(1.0, 2.0)), "force must have shape (6,), got (2,)"),
-    (dict(force=(0, 0, nan, 0, 0, 0)), "force must be finite"),
-    (dict(force_ramp=-1.0), "trajectory.force_ramp must be finite and >= 0, got -1"),
-    (dict(wrench_feedforward=(1, 1, 0.5, 1, 1, 1)),
+    ({"force": (1.0, 2.0)}, "force must have shape (6,), got (2,)"),
+    ({"force": (0, 0, nan, 0, 0, 0)}, "force must be finite"),
+    ({"force_ramp": -1.0}, "trajectory.force_ramp must be finite and >= 0, got -1"),
+    ({"wrench_feedforward": (1, 1, 0.5, 1, 1, 1)},
      "wrench_feedforward must hold 0/1 (or bools), got 0.5 at index 2"),
-    (dict(orientation="quaternion"),
+    ({"orientation": "quaternion"},
      "orientation must be one of ['euler_zyx', 'rotation_vector'], got 'quaternion'"),
-    (dict(duration=0.0), "duration must be a finite number in (0.0, inf], got 0.0"),
+    ({"duration": 0.0}, "duration must be a finite number in (0.0, inf], got 0.0"),
 ])
 def test_bad_phase_parameters_raise_value_error_naming_them(kwargs, msg):
     with pytest.raises(ValueError) as e:
