@@ -404,6 +404,43 @@ def new_state() -> _core.HybridState:
     return _core.HybridState()
 
 
+# ---- exit monitors ---------------------------------------------------------------------------
+
+_SIGNALS = {"sensor": _core.WrenchSignal.SENSOR, "world": _core.WrenchSignal.CONTROL_POINT_WORLD}
+
+
+def wrench_above(component: int, threshold: float, *, signal: str = "world", hold_ticks: int = 1,
+                 label: str = "wrench_above") -> _core.Monitor:
+    """Ends a phase when the raw external wrench component (0..5; -1 |force|, -2 |torque|) is
+    above ``threshold`` (N, N m) for ``hold_ticks`` ticks. ``signal``: ``"world"`` (F_ext_P_W,
+    {w} about {p}) or ``"sensor"`` (rho_a in {a})."""
+    return _core.WrenchThresholdMonitor(label=label, signal=_choice("signal", signal, _SIGNALS),
+                                        component=v.integer("component", component, low=-2, high=5),
+                                        threshold=v.real("threshold", threshold), above=True,
+                                        hold_ticks=v.integer("hold_ticks", hold_ticks, low=1))
+
+
+def wrench_below(component: int, threshold: float, *, signal: str = "world", hold_ticks: int = 1,
+                 label: str = "wrench_below") -> _core.Monitor:
+    """Like :func:`wrench_above`, for a component below ``threshold`` (e.g. contact lost)."""
+    return _core.WrenchThresholdMonitor(label=label, signal=_choice("signal", signal, _SIGNALS),
+                                        component=v.integer("component", component, low=-2, high=5),
+                                        threshold=v.real("threshold", threshold), above=False,
+                                        hold_ticks=v.integer("hold_ticks", hold_ticks, low=1))
+
+
+def joint_limit(margin: float, *, label: str = "joint_limit") -> _core.Monitor:
+    """Ends a phase when a joint comes within ``margin`` (rad) of a limit."""
+    return _core.JointLimitMonitor(label=label, margin=v.real("margin", margin, low=0.0))
+
+
+def travelled(distance: float, *, direction=(0.0, 0.0, 0.0), label: str = "travelled") -> _core.Monitor:
+    """Ends a phase when {p} has moved ``distance`` (m) from its start, along ``direction`` (3,)
+    in {w} (zero: in any direction)."""
+    return _core.TravelMonitor(label=label, direction=v.vector("direction", direction, 3),
+                               distance=v.positive("distance", distance))
+
+
 # ---- logs ------------------------------------------------------------------------------------
 
 class Log:

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import (
+from control_arm import (
     PLATE_FRAME,
     CoulombFriction,
     arm_at,

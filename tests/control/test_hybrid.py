@@ -149,3 +149,16 @@ def test_wrench_filter_is_first_order_with_the_configured_cutoff():
     k63 = np.argmax(y > 1 - math.exp(-1))  # one time constant after the step
     k0 = np.argmax(u > 0.5)
     assert (k63 - k0) * 1e-3 == pytest.approx(1 / (2 * math.pi * fc), abs=1.5e-3)
+
+
+def test_monitor_helpers_build_core_monitors():
+    assert C.wrench_above(2, 0.3).label == "wrench_above"
+    assert C.wrench_below(-1, 0.05, signal="sensor", label="lost").label == "lost"
+    assert C.joint_limit(0.05).label == "joint_limit"
+    assert C.travelled(0.01, direction=(1, 0, 0)).label == "travelled"
+    with pytest.raises(ValueError) as e:
+        C.wrench_above(6, 1.0)
+    assert str(e.value) == "component must be an integer in [-2, 5], got 6"
+    with pytest.raises(ValueError) as e:
+        C.wrench_above(2, 1.0, signal="tool")
+    assert str(e.value) == "signal must be one of ['sensor', 'world'], got 'tool'"
