@@ -194,7 +194,8 @@ void HybridController::compute(const RobotState& s, double dt, Eigen::Ref<Vector
     Ed[2] += k_pitch * theta_dot_meas;
   }
 
-  // per-axis laws; axis 2 last so that the pitch coupling can feed axis 5's acceleration forward
+  // per-axis laws: acceleration a and commanded wrench Wc in task coordinates; axis 2 last so
+  // that the pitch coupling can feed axis 5's acceleration forward
   static constexpr int kOrder[6] = {0, 1, 3, 4, 5, 2};
   Vector6 a, Wc;
   for (int n = 0; n < 6; ++n) {
@@ -202,16 +203,15 @@ void HybridController::compute(const RobotState& s, double dt, Eigen::Ref<Vector
     switch (P.modes[i]) {
       case AxisMode::kPosition:
         a[i] = pose_servo_axis(P.position, i, E[i], Ed[i], A_ff[i], dt, st.pid);
-        Wc[i] = P.wrench_feedforward[i] ? W[i] : 0.0;
+        Wc[i] = P.wrench_feedforward[i] ? -W[i] : 0.0;
         break;
       case AxisMode::kImpedance:
         a[i] = impedance_axis(P.impedance, i, E[i], Ed[i], A_ff[i], W[i]);
-        Wc[i] = P.wrench_feedforward[i] ? W[i] : 0.0;
+        Wc[i] = P.wrench_feedforward[i] ? -W[i] : 0.0;
         break;
       case AxisMode::kForce: {
         a[i] = A_ff[i] + P.force.kv[i] * Ed[i];
-        const double f_cmd = force_servo_axis(P.force, i, f_d[i], -W[i], dt, st.force);
-        Wc[i] = -f_cmd;
+        Wc[i] = force_servo_axis(P.force, i, f_d[i], -W[i], dt, st.force);
         break;
       }
       case AxisMode::kAdmittance: {
@@ -219,7 +219,7 @@ void HybridController::compute(const RobotState& s, double dt, Eigen::Ref<Vector
         const AdmittanceState& ad = st.admittance;
         a[i] = pose_servo_axis(P.position, i, E[i] + ad.e[i], Ed[i] + ad.e_dot[i], A_ff[i] + ad.e_ddot[i], dt,
                                st.pid);
-        Wc[i] = P.wrench_feedforward[i] ? W[i] : 0.0;
+        Wc[i] = P.wrench_feedforward[i] ? -W[i] : 0.0;
         break;
       }
     }
@@ -242,7 +242,7 @@ void HybridController::compute(const RobotState& s, double dt, Eigen::Ref<Vector
   const bool need_pinv = P.dynamics == TaskDynamicsForm::kPseudoinverse ||
                          P.null_space.projector == NullSpaceProjector::kPseudoinverse;
   terms_.compute(s.M, s.J_WP, need_pinv, P.regularization);
-  Vector7 out = task_torque(P.dynamics, terms_, s.M, s.J_WP, a_W, -W_W) + s.bias +
+  Vector7 out = task_torque(P.dynamics, terms_, s.M, s.J_WP, a_W, W_W) + s.bias +
                 null_space_torque(P.null_space, s, terms_);
 
   // bumpless switch: a decaying offset from the previous phase's last torque

@@ -1,22 +1,23 @@
 // Hybrid task-space controller: each of the six axes of a world-fixed task frame {f} ({w}, {s},
 // {h}, {c} or {d}) under position (eq. 1), impedance (eq. 2-3), force (II-B.1) or admittance
 // (III-B) control, with the pitch coupling of eq. (4) and null-space joint-limit avoidance
-// (III-C). Paper eq. (3) in the frame {f}, R~ = diag(R_WF, R_WF):
+// (III-C). Paper eq. (3) in the frame {f}, R~ = diag(R_WF, R_WF), with a commanded task
+// acceleration a_F and a commanded task wrench W_F (both in {f}):
 //
-//   tau = M J^+ R~ (a_F - Jdot qd) + C qd + N - J^T R~ W_F + tau_null        (paper form)
-//   tau = J^T (Lambda (R~ a_F - Jdot qd) - R~ W_F) + C qd + N + tau_null      (operational space)
+//   tau = M J^+ (R~ a_F - Jdot qd) + J^T R~ W_F + C qd + N + tau_null          (paper form)
+//   tau = J^T (Lambda (R~ a_F - Jdot qd) + R~ W_F) + C qd + N + tau_null        (operational space)
 //
 // where per axis i of the task coordinates x (3 positions of {p} in {f}, then 3 orientation
 // coordinates, task_space.hpp), with e = x_ref - x and rho the filtered wrench on the tool:
 //
-//   position:    a_i = xdd_ref + kv ed + kp e + ki int(e)                W_i = rho_i
-//   impedance:   a_i = xdd_ref + (k_d ed + k_s e + rho_i) / m_o          W_i = rho_i
-//   force:       a_i = xdd_ref + kv_f ed                                  W_i = -f_cmd_i
+//   position:    a_i = xdd_ref + kv ed + kp e + ki int(e)                W_i = -rho_i
+//   impedance:   a_i = xdd_ref + (k_d ed + k_s e + rho_i) / m_o          W_i = -rho_i
+//   force:       a_i = xdd_ref + kv_f ed                                  W_i = f_cmd_i
 //                f_cmd = f_d + kp_f f_e + ki_f int(f_e),  f_e = f_d + rho_i
 //   admittance:  M_o edd + K_d ed + K_s e = f_i  (f: rho or a modelled wrench), then position
-//                control of x_ref + e
+//                control of x_ref + e                                     W_i = -rho_i
 //
-// (W_i = rho_i is the paper's "- J_a^T rho_a" feed-forward; it can be switched off per axis.)
+// (W_i = -rho_i is the paper's "- J_a^T rho_a" feed-forward; it can be switched off per axis.)
 //
 // Inputs: RobotState (q, qd, M, bias, J_WP, Jdot_qd_WP, V_WP, pose of {p}, F_ext_P_W, limits).
 // Output: joint torques, saturated to tau_max. Parameters (HybridParams) are validated and
