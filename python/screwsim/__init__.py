@@ -5,10 +5,10 @@ The public API; the native core (``screwsim._core``) is private.
 
 from __future__ import annotations
 
+from . import control, kinematics  # control loads the core through ._native too
 from ._native import core as _core  # noqa: F401  (loads mujoco first, checks versions)
 from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
-from . import control, kinematics  # noqa: E402  (after _native: needs the core)
 
 __version__ = _core.__version__
 

@@ -27,6 +27,7 @@ surroundings along the axes of {f} (so pressing along a z that points into the p
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from numbers import Real
@@ -387,8 +388,6 @@ class Phase:
 
     def replace(self, **changes) -> Phase:
         """A copy with some fields changed (validated again)."""
-        import dataclasses
-
         return dataclasses.replace(self, **changes)
 
     @classmethod
@@ -498,22 +497,35 @@ class Log:
 
 @dataclass
 class PhaseResult:
-    """What :func:`run_phase` returns: the outcome, the log, the phase and its controller."""
+    """What :func:`run_phase` returns: the outcome, the log, the phase and its controller, and
+    the frame {f} and reference start pose the phase used (a snapshot: the shared state moves on
+    with the next phase)."""
 
     phase: Phase
     outcome: object
     log: Log
     controller: _core.HybridController
+    R_WF: np.ndarray = field(default=None)
+    p_WF: np.ndarray = field(default=None)
+    p_0_F: np.ndarray = field(default=None)
+    R_0_F: np.ndarray = field(default=None)
+
+    def __post_init__(self):
+        st = self.controller.state
+        for name in ("R_WF", "p_WF", "p_0_F", "R_0_F"):
+            if getattr(self, name) is None:
+                setattr(self, name, getattr(st, name))
 
     def reference_W(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """Reference pose in {w} at phase times t (n,): (p (n, 3), R (n, 3, 3))."""
-        st = self.controller.state
-        R_WF, p_WF = st.R_WF, st.p_WF
+        """Reference pose in {w} at phase times t (n,), s: (p (n, 3) m, R (n, 3, 3))."""
+        m = self.phase.motion
         ps, Rs = [], []
-        for ti in np.atleast_1d(t):
-            p_F, R_F = self.controller.reference(float(ti))
-            ps.append(R_WF @ p_F + p_WF)
-            Rs.append(R_WF @ R_F)
+        for ti in np.atleast_1d(np.asarray(t, dtype=float)):
+            s = _core.time_scaling(float(ti), m.duration, m.blend)[0]
+            p_F = self.p_0_F + s * m.dp
+            R_F = _core.rotation_exp(s * m.dr) @ self.R_0_F
+            ps.append(self.R_WF @ p_F + self.p_WF)
+            Rs.append(self.R_WF @ R_F)
         return np.array(ps), np.array(Rs)
 
 

@@ -162,3 +162,27 @@ def test_monitor_helpers_build_core_monitors():
     with pytest.raises(ValueError) as e:
         C.wrench_above(2, 1.0, signal="tool")
     assert str(e.value) == "signal must be one of ['sensor', 'world'], got 'tool'"
+
+
+def test_phase_result_keeps_its_reference_after_the_next_phase():
+    scene_free = LinearPlant(seed=48)
+    state = C.new_state()
+    line = C.Phase(motion=C.Motion.line(direction=(1, 0, 0), distance=0.01, speed=0.01, blend=0.1),
+                   null_space=NO_NULL)
+
+    class FakeRunner:  # run_phase needs only run() and log
+        def __init__(self, plant):
+            self.plant, self.log = plant, None
+
+        def run(self, *, controller, monitors, duration, log_every):
+            rec = self.plant.run(controller, duration)
+            self.log = np.zeros((len(rec["t"]), len(_core.LOG_COLUMNS)))
+            self.log[:, 0] = rec["t"]
+            return "done"
+
+    runner = FakeRunner(scene_free)
+    first = C.run_phase(runner, line, state=state, duration=1.2)
+    C.run_phase(runner, line, state=state, duration=1.2)  # moves the shared state on
+    p, _ = first.reference_W([0.0, 1.2])
+    np.testing.assert_allclose(p[1] - p[0], [0.01, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(p[0], [0, 0, 0], atol=1e-12)
