@@ -1,6 +1,7 @@
 """Cost of one control tick (adapter read + full hybrid law, 7 DOF) against one bare mj_step of
 the scene, measured side by side in the same process; optionally the normal-force bands of the
-1 N press-and-slide under both friction models.
+1 N press-and-slide under both friction models: the scene's (frictionless MuJoCo contact +
+the screwsim.friction plugin's Coulomb law) and MuJoCo's own constraint friction (condim 3).
 
     .venv/bin/python benchmarks/bench_control.py            # timings
     .venv/bin/python benchmarks/bench_control.py --bands    # + force bands (about 10 s)
@@ -20,7 +21,7 @@ from screwsim import _core
 from screwsim import control as C
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "control"))
-from control_arm import PLATE_FRAME, CoulombFriction, contact_monitor, run_ticks, tilted_above_plate
+from control_arm import PLATE_FRAME, contact_monitor, run_ticks, tilted_above_plate
 
 SLIDE = ("position", "position", "force", "position", "position", "position")
 
@@ -68,7 +69,11 @@ def timings(n: int, repeats: int = 3) -> None:
 
 def slide_band(friction: str, filter_hz: float):
     scene, runner = tilted_above_plate(0.0002)
-    hook = CoulombFriction(scene.model, scene.data) if friction == "coulomb" else None
+    if friction == "mujoco":  # MuJoCo's constraint friction instead of the plugin's
+        m = scene.model
+        for name in ("blade", "blade_edge_p", "blade_edge_n", "substrate"):
+            m.geom_condim[m.geom(name).id] = 3
+    hook = None
     st = C.new_state()
     common = {"frame": PLATE_FRAME, "force_filter_hz": filter_hz}
     run_ticks(runner, C.Phase(duration=0.3, **common), state=st, before_tick=hook)
@@ -90,7 +95,7 @@ def slide_band(friction: str, filter_hz: float):
 def bands() -> None:
     print("normal force while sliding 3 cm at 5 mm/s, f_d = 1 N, blade tilted pi/10, mu = 0.3,"
           " window 0.5 .. 6.0 s of the slide:")
-    for friction in ("coulomb", "mujoco"):
+    for friction in ("plugin", "mujoco"):
         for fc in (20.0, 5.0):
             seen, raw = slide_band(friction, fc)
             print(f"  {friction:8s} friction, filter {fc:4.0f} Hz: seen by the servo "

@@ -1,13 +1,8 @@
-"""Helpers for the control tests in the iiwa scene: postures, a plate frame, tick loops, and the
-Coulomb friction model of MUJOCO-NOTES for the blade on the plate.
+"""Helpers for the control tests in the iiwa scene: postures, a plate frame and tick loops.
 
-Why a friction model here: MuJoCo's own (elliptic, condim 3) friction makes a pressed blade hop
-on the plate, at rest and sliding (raw force 0 .. 30 N around a 1 N command; MUJOCO-NOTES saw
-the same on a free tool). The notes' remedy is frictionless contact (condim 1) plus Coulomb
-friction -mu f_n v_t / max(|v_t|, v_eps) applied on the blade, which the F/T sensor then sees.
-`CoulombFriction` does that per control tick from Python. It is a test fixture until the scene
-provides its friction model (the lead's screwsim.friction work); docs/CONTROL.md reports the
-force band under both models.
+The blade's friction on the plate is the scene's own: frictionless MuJoCo contact plus the
+screwsim.friction plugin's Coulomb law (MuJoCo's constraint friction makes a pressed blade hop;
+see cpp/include/screwsim/sim/plugins.hpp).
 """
 
 from __future__ import annotations
@@ -53,44 +48,8 @@ def tilted_above_plate(gap, *, scene_kw=None, tilt=math.pi / 10):
                   corner=True, scene_kw=scene_kw)
 
 
-class CoulombFriction:
-    """Frictionless MuJoCo contact between the blade and `others`, and Coulomb friction on the
-    blade as an external wrench (xfrc_applied, seen by the F/T sensor), updated per tick."""
-
-    def __init__(self, model, data, *, mu=0.3, v_eps=5e-4, others=("substrate",)):
-        self.m, self.d, self.mu, self.v_eps = model, data, mu, v_eps
-        self.blade = {model.geom(n).id for n in ("blade", "blade_edge_p", "blade_edge_n")}
-        self.others = {model.geom(n).id for n in others}
-        for g in self.blade | self.others:
-            model.geom_condim[g] = 1
-        self.body = model.body("screwdriver").id
-        self.jacp = np.zeros((3, model.nv))
-        self.jacr = np.zeros((3, model.nv))
-        self.f6 = np.zeros(6)
-
-    def __call__(self):
-        m, d = self.m, self.d
-        d.xfrc_applied[self.body] = 0.0
-        for i in range(d.ncon):
-            c = d.contact[i]
-            pair = {int(c.geom1), int(c.geom2)}
-            if not (pair & self.blade and pair & self.others):
-                continue
-            mujoco.mj_contactForce(m, d, i, self.f6)
-            fn = self.f6[0]
-            if fn <= 0.0:
-                continue
-            n, p = c.frame[:3], c.pos.copy()
-            mujoco.mj_jac(m, d, self.jacp, self.jacr, p, self.body)
-            v = self.jacp @ d.qvel
-            vt = v - (v @ n) * n
-            f = -self.mu * fn * vt / max(np.linalg.norm(vt), self.v_eps)
-            d.xfrc_applied[self.body, :3] += f
-            d.xfrc_applied[self.body, 3:] += np.cross(p - d.xipos[self.body], f)
-
-
 def run_ticks(runner, phase, *, state, before_tick=None, duration=None):
-    """Run a phase tick by tick, calling before_tick() before each (e.g. CoulombFriction)."""
+    """Run a phase tick by tick, calling before_tick() (if given) before each."""
     ctl = phase.controller(state=state)
     runner.begin(controller=ctl, monitors=list(phase.monitors),
                  duration=phase.duration if duration is None else duration)

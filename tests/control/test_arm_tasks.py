@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from control_arm import (
     PLATE_FRAME,
-    CoulombFriction,
     arm_at,
     contact_monitor,
     run_ticks,
@@ -41,10 +40,11 @@ def test_tip_tracks_a_5cm_line_at_2cm_per_s_within_half_a_millimetre(dynamics, o
     assert res.log.orientation_error.max() < 1e-3
 
 
-def press_and_slide(*, friction, filter_hz=20.0):
-    """Touch the plate slowly, press 1 N, slide 3 cm along +y at 5 mm/s (blade tilted pi/10)."""
+def press_and_slide(*, filter_hz=20.0):
+    """Touch the plate slowly, press 1 N, slide 3 cm along +y at 5 mm/s (blade tilted pi/10),
+    against the scene's Coulomb friction (mu = 0.3)."""
     scene, runner = tilted_above_plate(0.0002)
-    hook = CoulombFriction(scene.model, scene.data) if friction == "coulomb" else None
+    hook = None
     state = C.new_state()
     common = {"frame": PLATE_FRAME, "force_filter_hz": filter_hz}
     run_ticks(runner, C.Phase(duration=0.3, **common), state=state, before_tick=hook)
@@ -64,7 +64,7 @@ def press_and_slide(*, friction, filter_hz=20.0):
 
 
 def test_pressing_and_sliding_on_the_plate_holds_the_normal_force_at_1_N_within_0_03_N():
-    res = press_and_slide(friction="coulomb")
+    res = press_and_slide()
     lg = res.log
     t = lg.time - lg.time[0]
     steady = (t > 0.5) & (t < 6.0)      # after the start transient, before the stop
@@ -85,7 +85,7 @@ def test_touchdown_impact_under_impedance_peaks_below_three_times_the_steady_for
     # paper II-A: PID descent (eq. 1) until contact, then impedance along the normal (eq. 2-3)
     # with the equilibrium 20 mm below the surface: steady k_s * 0.02 = 1 N
     scene, runner = tilted_above_plate(gap, scene_kw=scene_kw)
-    hook = CoulombFriction(scene.model, scene.data)
+    hook = None
     state = C.new_state()
     run_ticks(runner, C.Phase(frame=PLATE_FRAME, duration=0.3), state=state, before_tick=hook)
     approach = C.Phase(frame=PLATE_FRAME, monitors=(contact_monitor(),), duration=5.0,
@@ -108,14 +108,14 @@ def test_touchdown_impact_under_impedance_peaks_below_three_times_the_steady_for
 
 
 def full_turn(posture: bool):
-    """Tool pointing up at (0.2, 0, 1.25), turned 2 pi about its axis at 1 rad/s from rest; the
+    """Tool pointing up at (0.2, 0, 1.35), turned 2 pi about its axis at 1 rad/s from rest; the
     start posture loads j7 (j1 = -2.16, j7 = -1.65 rad; every joint >= 10 % from its limits)."""
     Rz = lambda a: _core.rotation_exp([0, 0, a])
-    scene0, _ = arm_at((0.2, 0.0, 1.25), np.eye(3), q_seed=np.array([0, -0.5, 0, -1.0, 0, -0.5, 0]),
+    scene0, _ = arm_at((0.2, 0.0, 1.35), np.eye(3), q_seed=np.array([0, -0.5, 0, -1.0, 0, -0.5, 0]),
                        q_nominal=np.zeros(7))
     q0 = scene0.data.qpos[:7].copy()
     seed = q0 + np.array([-2.0, 0, 0, 0, 0, 0, 2.0 - math.pi])
-    scene, runner = arm_at((0.2, 0.0, 1.25), Rz(-math.pi), q_seed=seed, q_nominal=seed)
+    scene, runner = arm_at((0.2, 0.0, 1.35), Rz(-math.pi), q_seed=seed, q_nominal=seed)
     ns = C.NullSpace(posture=posture)
     state = C.new_state()
     turn = C.Phase(motion=C.Motion.rotation(axis=(0, 0, 1), angle=2 * math.pi, speed=1.0, blend=0.5),
@@ -148,7 +148,7 @@ def test_full_turn_about_the_tool_axis_keeps_every_joint_10_percent_from_its_lim
 def test_switching_from_sliding_to_a_virtual_wall_on_the_arm_has_no_torque_jump():
     def run(share):
         sc, rn = tilted_above_plate(0.0002)
-        hk = CoulombFriction(sc.model, sc.data)
+        hk = None
         st = C.new_state()
         run_ticks(rn, C.Phase(frame=PLATE_FRAME, duration=0.3), state=st, before_tick=hk)
         run_ticks(rn, C.Phase(frame=PLATE_FRAME, monitors=(contact_monitor(),), duration=5.0,
