@@ -19,7 +19,7 @@ import numpy as np
 
 import screwsim
 from screwsim import _core
-from screwsim.posture import solve_posture, tool_down_rotation
+from screwsim.kinematics import solve_ik, tool_down
 from screwsim.sim import Simulation
 
 KP, KD = 300.0, 30.0
@@ -29,8 +29,8 @@ KP_LIN, KD_LIN, KP_ROT, KD_ROT, D_NULL = 2000.0, 100.0, 200.0, 10.0, 2.0
 def setup():
     sim = Simulation(screwsim.build_scene())
     p = np.array(sim.scene.config.head_position) + [0, 0, 0.02]
-    R = tool_down_rotation(tilt=np.pi / 10)
-    q = solve_posture(sim.model, p, R)
+    R = tool_down(tilt=np.pi / 10)
+    q = solve_ik(sim.model, p, R)
     sim.reset(q)
     return sim, q, p, R
 

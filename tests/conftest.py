@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import screwsim
-from screwsim.posture import solve_posture, tool_down_rotation
+from screwsim.kinematics import solve_ik, tool_down
 from screwsim.sim import Simulation
 
 
@@ -28,4 +28,4 @@ def above_head_posture():
     """Joint angles with the tip 20 mm above the head centre, tilted by pi/10."""
     scene = screwsim.build_scene()
     p = np.array(scene.config.head_position) + [0.0, 0.0, 0.02]
-    return solve_posture(scene.model, p, tool_down_rotation(tilt=math.pi / 10))
+    return solve_ik(scene.model, p, tool_down(tilt=math.pi / 10))

@@ -16,15 +16,15 @@ import numpy as np
 
 def _hold(args) -> int:
     from . import _core
-    from .posture import solve_posture, tool_down_rotation
+    from .kinematics import solve_ik, tool_down
     from .scene import build_scene
     from .sim import Simulation
 
     scene = build_scene()
     sim = Simulation(scene)
     p = np.array(scene.config.head_position) + [0.0, 0.0, 0.02]
-    R = tool_down_rotation(tilt=scene.config.tilt)
-    q = solve_posture(scene.model, p, R)
+    R = tool_down(tilt=scene.config.tilt)
+    q = solve_ik(scene.model, p, R)
     sim.reset(q)
     ctrl = _core.PoseHoldController(p_ref=p, R_ref=R)
     t0 = time.perf_counter()

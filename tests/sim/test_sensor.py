@@ -10,7 +10,7 @@ import pytest
 
 import screwsim
 from screwsim import _core
-from screwsim.posture import solve_posture, tool_down_rotation
+from screwsim.kinematics import solve_ik, tool_down
 from screwsim.sim import Simulation
 
 POSES = [  # (tip position in {w}, yaw, tilt) away from the screw
@@ -32,7 +32,7 @@ def hold(sim, q, duration=0.5):
 def test_static_free_tool_reads_no_external_force_after_compensation(pose):
     sim = Simulation(screwsim.build_scene())
     p, yaw, tilt = pose
-    q = solve_posture(sim.model, p, tool_down_rotation(yaw=yaw, tilt=tilt))
+    q = solve_ik(sim.model, p, tool_down(yaw=yaw, tilt=tilt))
     sim.reset(q)
     hold(sim, q)
     s = sim.state()
@@ -57,7 +57,7 @@ def ToolSpec_tip():
 def test_known_force_at_the_tip_is_read_within_two_percent():
     """A known 5 N force (and the moment it makes about the sensor) pushed on the tip."""
     sim = Simulation(screwsim.build_scene())
-    q = solve_posture(sim.model, (0.5, 0.0, 0.42), tool_down_rotation(yaw=0.3, tilt=0.2))
+    q = solve_ik(sim.model, (0.5, 0.0, 0.42), tool_down(yaw=0.3, tilt=0.2))
     sim.reset(q)
     f = np.array([1.5, -2.0, 4.3])  # N, in {w}; |f| ~ 5 N
     body = sim.model.body("screwdriver").id
@@ -83,8 +83,8 @@ def test_tip_pressed_on_a_plate_reads_the_contact_force_within_two_percent():
     sim = Simulation(scene)
     top = scene.model.site("hole").pos[2]
     p_plate = np.array([scene.config.head_position[0] + 0.02, 0.0, top])
-    R = tool_down_rotation(tilt=0.0)
-    q = solve_posture(sim.model, p_plate + [0, 0, 0.003], R)
+    R = tool_down(tilt=0.0)
+    q = solve_ik(sim.model, p_plate + [0, 0, 0.003], R)
     sim.reset(q)
     # stiffness 2000 N/m aimed 2.5 mm into the plate: about 5 N
     ctrl = _core.PoseHoldController(p_ref=p_plate - [0, 0, 0.0025], R_ref=R, kp_lin=2000.0,
