@@ -1,8 +1,276 @@
-// Bindings of the thread-interaction model (filled in by the thread-model work, issue 3).
+// Bindings of the thread-interaction model (cpp/include/screwsim/thread/model.hpp).
+// Defensive layer: shapes, finiteness and rigidity of every pose are checked here, with the
+// argument's name in the message; the core assumes valid input. Batch calls release the GIL.
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
 #include "common.hpp"
+#include "screwsim/thread/model.hpp"
 
 namespace screwsim::bind {
 
-void bind_thread(py::module_&) {}
+namespace {
+
+using thread::ThreadData;
+using thread::ThreadGeometry;
+using thread::ThreadModel;
+using thread::ThreadSection;
+using thread::ThreadSettings;
+using thread::ThreadWrench;
+
+using Matrix4R = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+
+// The model with the workspace its single (GIL-holding) calls use.
+struct BoundThreadModel {
+  ThreadModel model;
+  ThreadData data;
+  BoundThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole,
+                   const ThreadSettings& settings)
+      : model(screw, hole, settings), data(model) {}
+};
+
+std::string Num(double x) {
+  std::ostringstream os;
+  os.precision(6);
+  os << x;
+  return os.str();
+}
+
+// Throws ValueError unless M is a rigid transform (orthonormal rotation, det +1, last row
+// [0, 0, 0, 1]); M is finite already.
+void CheckRigid(const std::string& name, const double* m) {
+  if (std::abs(m[12]) > 1e-9 || std::abs(m[13]) > 1e-9 || std::abs(m[14]) > 1e-9 ||
+      std::abs(m[15] - 1.0) > 1e-9) {
+    throw py::value_error(name + " must be a homogeneous transform with last row [0, 0, 0, 1], got [" +
+                          Num(m[12]) + ", " + Num(m[13]) + ", " + Num(m[14]) + ", " +
+                          Num(m[15]) + "]");
+  }
+  const Matrix4R M = Eigen::Map<const Matrix4R>(m);
+  const Matrix3 R = M.topLeftCorner<3, 3>();
+  const double err = (R.transpose() * R - Matrix3::Identity()).cwiseAbs().maxCoeff();
+  const double det = R.determinant();
+  if (!(err <= 1e-6) || !(det > 0.0)) {
+    throw py::value_error(name + " must be a rigid transform: its rotation block must be "
+                          "orthonormal with determinant +1, got max|R^T R - I| = " + Num(err) +
+                          ", det(R) = " + Num(det));
+  }
+}
+
+Isometry3 ToPose(const double* m) {
+  Isometry3 X;
+  X.matrix() = Eigen::Map<const Matrix4R>(m);
+  return X;
+}
+
+Isometry3 AsPose(const py::handle& obj) {
+  auto a = as_array("X_hs", obj, 4, 4);
+  CheckRigid("X_hs", a.data());
+  return ToPose(a.data());
+}
+
+Vector6 AsTwist(const py::handle& obj) {
+  if (obj.is_none()) return Vector6::Zero();
+  return as_vec<6>("V_hs", obj);
+}
+
+py::array_t<double> ToArray(const Vector6& v) {
+  py::array_t<double> a(6);
+  std::copy(v.data(), v.data() + 6, a.mutable_data());
+  return a;
+}
+
+py::array_t<double> ToArray3(const Vector3& v) {
+  py::array_t<double> a(3);
+  std::copy(v.data(), v.data() + 3, a.mutable_data());
+  return a;
+}
+
+// (n, 2) array of (rho, z) rows.
+py::array_t<double> Profile(const double* rho, const double* z, size_t n) {
+  py::array_t<double> a({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(2)});
+  auto w = a.mutable_unchecked<2>();
+  for (size_t i = 0; i < n; ++i) {
+    w(i, 0) = rho[i];
+    w(i, 1) = z[i];
+  }
+  return a;
+}
+
+using ArrayF = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+ArrayF AsStack(const char* name, const py::handle& obj, py::ssize_t rows, py::ssize_t cols,
+               const char* shape_text) {
+  ArrayF a;
+  try {
+    a = ArrayF::ensure(obj);
+  } catch (const py::error_already_set&) {
+  }
+  if (!a) throw py::type_error(std::string(name) + " must be an array of numbers");
+  const bool ok = cols == 0 ? (a.ndim() == 2 && a.shape(1) == rows)
+                            : (a.ndim() == 3 && a.shape(1) == rows && a.shape(2) == cols);
+  if (!ok) {
+    throw py::value_error(std::string(name) + " must have shape " + shape_text + ", got " +
+                          shape_str(a));
+  }
+  const double* p = a.data();
+  for (py::ssize_t i = 0; i < a.size(); ++i) {
+    if (!std::isfinite(p[i])) throw py::value_error(std::string(name) + " must be finite");
+  }
+  return a;
+}
+
+py::dict Details(const ThreadWrench& w) {
+  py::dict d;
+  d["wrench"] = ToArray(w.F_s_h);
+  d["normal_force"] = ToArray3(w.normal_force_h);
+  d["friction_force"] = ToArray3(w.friction_force_h);
+  d["normal_sum"] = w.normal_sum;
+  d["friction_sum"] = w.friction_sum;
+  d["overlap_volume"] = w.overlap_volume;
+  d["contact_radius"] = w.contact_radius;
+  d["pieces"] = w.pieces;
+  return d;
+}
+
+}  // namespace
+
+void bind_thread(py::module_& m) {
+  py::dict defaults;
+  defaults["stiffness"] = thread::kDefaultStiffness;
+  defaults["friction"] = thread::kDefaultFriction;
+  defaults["slip_velocity"] = thread::kDefaultSlipVelocity;
+  defaults["sections"] = thread::kDefaultSections;
+  defaults["hole_scale"] = thread::kDefaultHoleScale;
+  m.attr("THREAD_DEFAULTS") = defaults;
+
+  py::class_<ThreadGeometry>(m, "ThreadGeometry", "Thread geometry (SI); see thread/geometry.hpp.")
+      .def(py::init([](double pitch, double major_radius, double minor_radius, double length) {
+             ThreadGeometry g;
+             g.pitch = pitch;
+             g.major_radius = major_radius;
+             g.minor_radius = minor_radius;
+             g.length = length;
+             return g;
+           }),
+           py::kw_only(), py::arg("pitch"), py::arg("major_radius"), py::arg("minor_radius"),
+           py::arg("length"))
+      .def_readonly("pitch", &ThreadGeometry::pitch)
+      .def_readonly("major_radius", &ThreadGeometry::major_radius)
+      .def_readonly("minor_radius", &ThreadGeometry::minor_radius)
+      .def_readonly("length", &ThreadGeometry::length)
+      .def_property_readonly("flank_angle", &ThreadGeometry::flank_angle);
+
+  py::class_<BoundThreadModel>(m, "ThreadModel",
+                               "The thread-interaction model (see thread/model.hpp).")
+      .def(py::init([](const ThreadGeometry& screw, const ThreadGeometry& hole, double stiffness,
+                       double friction, double slip_velocity, int sections) {
+             ThreadSettings s;
+             s.stiffness = stiffness;
+             s.friction = friction;
+             s.slip_velocity = slip_velocity;
+             s.sections = sections;
+             try {
+               return new BoundThreadModel(screw, hole, s);
+             } catch (const std::invalid_argument& e) {
+               throw py::value_error(e.what());
+             }
+           }),
+           py::kw_only(), py::arg("screw"), py::arg("hole"),
+           py::arg("stiffness") = thread::kDefaultStiffness,
+           py::arg("friction") = thread::kDefaultFriction,
+           py::arg("slip_velocity") = thread::kDefaultSlipVelocity,
+           py::arg("sections") = thread::kDefaultSections)
+      .def_property_readonly("screw", [](const BoundThreadModel& b) { return b.model.screw(); })
+      .def_property_readonly("hole", [](const BoundThreadModel& b) { return b.model.hole(); })
+      .def_property_readonly("stiffness",
+                             [](const BoundThreadModel& b) { return b.model.settings().stiffness; })
+      .def_property_readonly("friction",
+                             [](const BoundThreadModel& b) { return b.model.settings().friction; })
+      .def_property_readonly(
+          "slip_velocity", [](const BoundThreadModel& b) { return b.model.settings().slip_velocity; })
+      .def_property_readonly("sections", [](const BoundThreadModel& b) { return b.model.sections(); })
+      .def_property_readonly("axial_free_play",
+                             [](const BoundThreadModel& b) { return b.model.axial_free_play(); })
+      .def(
+          "wrench",
+          [](BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
+            const Isometry3 X = AsPose(X_hs);
+            const Vector6 V = AsTwist(V_hs);
+            ThreadWrench w;
+            thread::CalcThreadWrench(b.model, X, V, &b.data, &w);
+            return ToArray(w.F_s_h);
+          },
+          py::arg("X_hs"), py::arg("V_hs") = py::none(),
+          "Wrench (6,) [f; tau] of the hole on the screw, in {h}, torque about So.")
+      .def(
+          "wrench_details",
+          [](BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
+            const Isometry3 X = AsPose(X_hs);
+            const Vector6 V = AsTwist(V_hs);
+            ThreadWrench w;
+            thread::CalcThreadWrench(b.model, X, V, &b.data, &w);
+            return Details(w);
+          },
+          py::arg("X_hs"), py::arg("V_hs") = py::none())
+      .def(
+          "wrench_batch",
+          [](const BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
+            ArrayF X = AsStack("X_hs", X_hs, 4, 4, "(n, 4, 4)");
+            const py::ssize_t n = X.shape(0);
+            ArrayF V;
+            if (!V_hs.is_none()) {
+              V = AsStack("V_hs", V_hs, 6, 0, "(n, 6)");
+              if (V.shape(0) != n) {
+                throw py::value_error("V_hs must have shape (" + std::to_string(n) +
+                                      ", 6) to match X_hs, got " + shape_str(V));
+              }
+            }
+            const double* xp = X.data();
+            for (py::ssize_t i = 0; i < n; ++i) {
+              CheckRigid("X_hs[" + std::to_string(i) + "]", xp + 16 * i);
+            }
+            const double* vp = V_hs.is_none() ? nullptr : V.data();
+            py::array_t<double> out({n, static_cast<py::ssize_t>(6)});
+            double* op = out.mutable_data();
+            {
+              py::gil_scoped_release release;
+              ThreadData data(b.model);
+              ThreadWrench w;
+              for (py::ssize_t i = 0; i < n; ++i) {
+                const Vector6 V6 = vp ? Vector6(Eigen::Map<const Vector6>(vp + 6 * i))
+                                      : Vector6::Zero();
+                thread::CalcThreadWrench(b.model, ToPose(xp + 16 * i), V6, &data, &w);
+                std::copy(w.F_s_h.data(), w.F_s_h.data() + 6, op + 6 * i);
+              }
+            }
+            return out;
+          },
+          py::arg("X_hs"), py::arg("V_hs") = py::none(),
+          "Wrenches (n, 6) for poses (n, 4, 4) and twists (n, 6); releases the GIL.")
+      .def(
+          "section",
+          [](const BoundThreadModel& b, double phi, const py::handle& X_hs) {
+            const Isometry3 X = AsPose(X_hs);
+            ThreadSection s;
+            thread::CalcThreadSection(b.model, as_finite("phi", phi), X, &s);
+            py::dict d;
+            d["phi"] = s.phi;
+            d["screw_profile"] = Profile(s.screw_rho.data(), s.screw_z.data(), s.screw_rho.size());
+            d["hole_profile"] = Profile(s.hole_rho.data(), s.hole_z.data(), s.hole_rho.size());
+            py::list regions;
+            for (size_t k = 0; k + 1 < s.region_start.size(); ++k) {
+              const int a = s.region_start[k], e = s.region_start[k + 1];
+              regions.append(Profile(s.region_rho.data() + a, s.region_z.data() + a, e - a));
+            }
+            d["regions"] = regions;
+            d["region_areas"] = py::array_t<double>(s.region_area.size(), s.region_area.data());
+            d["region_centroids"] =
+                Profile(s.region_rho_c.data(), s.region_z_c.data(), s.region_rho_c.size());
+            d["overlap_area"] = s.overlap_area;
+            return d;
+          },
+          py::arg("phi"), py::arg("X_hs"));
+}
 
 }  // namespace screwsim::bind

@@ -8,7 +8,19 @@ from __future__ import annotations
 from ._native import core as _core  # noqa: F401  (loads mujoco first, checks versions)
 from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
+from .thread import ThreadGeometry, ThreadModel, ThreadSection, ThreadWrench
 
 __version__ = _core.__version__
 
-__all__ = ["Scene", "SceneConfig", "ScrewSpec", "ToolSpec", "build_scene", "__version__"]
+__all__ = [
+    "Scene",
+    "SceneConfig",
+    "ScrewSpec",
+    "ThreadGeometry",
+    "ThreadModel",
+    "ThreadSection",
+    "ThreadWrench",
+    "ToolSpec",
+    "build_scene",
+    "__version__",
+]

@@ -1,0 +1,121 @@
+// The thread-interaction model: the wrench of a tapped hole on a screw (paper III-A).
+//
+// Inputs:  X_hs  pose of the screw frame {s} in the hole frame {h} (see geometry.hpp);
+//          V_hs  twist [v; w] of {s} relative to {h}, expressed in {h}: v is the velocity of
+//                the origin of {s}, w the angular velocity.
+// Output:  F_s_h = [f; tau], the wrench of the hole on the screw, expressed in {h}, torque
+//          about the origin of {s} (the screw's tip point on its axis).
+//
+// Model. N sections phi_j = 2 pi j / N, dphi = 2 pi / N (section.hpp). Each penetration
+// region of a section is split at the screw's vertices into pieces P, each under one straight
+// flank of the screw. A piece with area A_P and centroid (rho_P, z_P) in P_phi stands for the
+// ring sector swept by dphi, of volume V_P = A_P rho_P dphi (Pappus), and carries
+//
+//   normal force     N_P = k V_P,   k in N/m^3 (= N per m^2 of section area per m of arc),
+//                    on the screw along -n_P, n_P the unit outward normal of the screw's
+//                    helical flank at the centroid's 3-D point q = rho_P e_rho + z_P h_z:
+//                    in {s}-cylindrical coordinates (r, theta, u) of q,
+//                        n ~ e_r + g (kappa / r) e_theta - g e_u,   g = dr/du = +-s,
+//                    the gradient of r - f(u - kappa theta). Its e_theta ("lead") component
+//                    makes n orthogonal to the screw motion (w = s_z, v = kappa s_z), so with
+//                    mu = 0 the wrench is reciprocal to it: tau_z + kappa f_z = 0 about {s}'s
+//                    axis, exactly.
+//   friction force   -mu N_P v_t / sqrt(|v_t|^2 + v_slip^2), v_t the tangential part (to n_P)
+//                    of the screw's velocity at q relative to the hole: v + w x (q - p_HoSo).
+//                    Coulomb's law, regularized below the slip velocity v_slip (there it is
+//                    viscous with coefficient mu N_P / v_slip).
+//
+// All forces are summed with their moments about the origin of {s}. Cost: O(N x engaged
+// turns); no allocation after the ThreadData is made.
+#pragma once
+
+#include <vector>
+
+#include "screwsim/notation.hpp"
+#include "screwsim/thread/geometry.hpp"
+#include "screwsim/thread/section.hpp"
+
+namespace screwsim::thread {
+
+// Defaults, chosen and measured in docs/THREAD_MODEL.md.
+inline constexpr double kDefaultStiffness = 7.0e8;      // k (N/m^3)
+inline constexpr double kDefaultFriction = 0.15;        // mu: lubricated steel on steel
+inline constexpr double kDefaultSlipVelocity = 1.0e-4;  // v_slip (m/s)
+inline constexpr int kDefaultSections = 32;             // N
+inline constexpr double kDefaultHoleScale = 1.07;       // hole radii / screw radii (paper)
+
+struct ThreadSettings {
+  double stiffness = kDefaultStiffness;        // k (N/m^3), > 0
+  double friction = kDefaultFriction;          // mu, in [0, 10]
+  double slip_velocity = kDefaultSlipVelocity; // v_slip (m/s), > 0
+  int sections = kDefaultSections;             // N, in [1, 100000]
+};
+
+// The constant, validated model: geometry, settings and the section angles.
+class ThreadModel {
+ public:
+  // Throws std::invalid_argument naming the bad parameter ("screw.pitch", "hole.minor_radius",
+  // "stiffness", ...). The hole must have the screw's pitch and admit it concentrically:
+  // hole minor radius in (screw minor, screw major), hole major radius > screw major.
+  ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole,
+              const ThreadSettings& settings = {});
+
+  const ThreadGeometry& screw() const { return screw_; }
+  const ThreadGeometry& hole() const { return hole_; }  // hole().length is the hole's depth
+  const ThreadSettings& settings() const { return settings_; }
+  int sections() const { return settings_.sections; }
+  double section_angle(int j) const { return kTwoPi * j / settings_.sections; }
+  double cos_phi(int j) const { return cos_phi_[j]; }
+  double sin_phi(int j) const { return sin_phi_[j]; }
+
+  // Half-width of the axial free play of a concentric, phase-aligned screw (m): the contact
+  // starts where the flank gap is smallest, at the hole's minor or the screw's major radius.
+  double axial_free_play() const;
+
+ private:
+  ThreadGeometry screw_, hole_;
+  ThreadSettings settings_;
+  std::vector<double> cos_phi_, sin_phi_;
+};
+
+// The mutable workspace for one caller (one per thread): profile buffers sized at
+// construction, so CalcThreadWrench never allocates.
+struct ThreadData {
+  explicit ThreadData(const ThreadModel& model);
+  std::vector<double> screw_rho, screw_z, screw_slope, hole_rho, hole_z;
+};
+
+// The wrench and its by-products.
+struct ThreadWrench {
+  Vector6 F_s_h = Vector6::Zero();        // [f; tau] on the screw, in {h}, about So (N, N m)
+  Vector3 normal_force_h = Vector3::Zero();    // sum of the normal forces, in {h} (N)
+  Vector3 friction_force_h = Vector3::Zero();  // sum of the friction forces, in {h} (N)
+  double normal_sum = 0.0;     // sum of |normal forces| (N)
+  double friction_sum = 0.0;   // sum of |friction forces| (N)
+  double overlap_volume = 0.0; // sum of V_P (m^3)
+  double contact_radius = 0.0; // normal-force-weighted mean distance of the pieces from the
+                               // screw axis (m), 0 without contact
+  int pieces = 0;              // force elements
+};
+
+// The wrench of the hole on the screw at pose X_hs and twist V_hs (see the top of this file).
+// Assumes finite inputs and a rigid X_hs (the bindings check). Never allocates.
+void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
+                      ThreadData* data, ThreadWrench* out);
+
+// One section, with everything the Python API shows (allocates; not for the physics loop).
+struct ThreadSection {
+  double phi = 0.0;
+  std::vector<double> screw_rho, screw_z, hole_rho, hole_z;  // full profiles, z ascending
+  // Regions: polygon k is vertices [region_start[k], region_start[k + 1]) of region_rho/_z,
+  // counter-clockwise in (rho, z): up along the screw profile, down along the hole profile.
+  std::vector<double> region_rho, region_z;
+  std::vector<int> region_start;
+  std::vector<double> region_area, region_rho_c, region_z_c;  // area (m^2), centroid (m)
+  double overlap_area = 0.0;                                  // (m^2)
+};
+
+void CalcThreadSection(const ThreadModel& model, double phi, const Isometry3& X_hs,
+                       ThreadSection* out);
+
+}  // namespace screwsim::thread

@@ -1,0 +1,169 @@
+// Axial cross-sections of the screw and the hole, and the plane sweep over them (paper III-A).
+//
+// The section at angle phi is the half-plane P_phi of {h}: points rho e_rho + z h_z with
+// e_rho = (cos phi, sin phi, 0), rho >= 0. A profile is a polyline of (rho, z) vertices with
+// z non-decreasing; material lies at rho < r_screw(z) for the screw and at rho > r_hole(z) for
+// the hole wall. The penetration region is
+//
+//   Omega(phi) = { (rho, z) : r_hole(z) < rho < r_screw(z),  z in both profiles' z-ranges }.
+//
+// Hole profile: exact. The hole's thread is a helicoid about h_z, so P_phi cuts it in the
+// triangle wave r_hole(z) = f_hole(z - kappa phi), clipped to z in [0, depth].
+//
+// Screw profile (tilted or offset screw): the paper cuts the screw in its own half-plane and
+// ignores the mismatch with P_phi. We do better, to first order, at no extra cost:
+//  1. take the screw's half-plane whose radial direction u (in {s}) is parallel to P_phi
+//     (R u . m = 0, m = e_z x e_rho the normal of P_phi; the sign with R u . e_rho > 0);
+//  2. every profile vertex (r, u_ax) of that half-plane lies on a helix of the thread (crest,
+//     root, or an end point); move it along that helix's tangent by the angle delta that puts
+//     it on the plane of P_phi:  m.(t + R (r u + u_ax e_z) + delta R (r u_perp + kappa e_z)) = 0;
+//  3. project onto P_phi: rho = e_rho . q, z = e_z . q.
+// The vertices then lie on the true helices up to O(r delta^2) (delta ~ lateral offset / r +
+// tilt * axial distance / r), instead of O(delta p / 2 pi) axially for the plain projection.
+// Flanks are straight chords between the vertices. For a fixed r the map u_ax -> (rho, z) is
+// affine, so the crest and root vertices cost four multiply-adds each.
+//
+// The sweep walks the merged vertex lists once (linear time): between two consecutive
+// breakpoints both profiles are straight, so d(z) = r_screw - r_hole is linear and changes
+// sign at most once; each strip where d > 0 is a trapezoid (or triangle) whose area and first
+// moments are exact closed forms.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "screwsim/notation.hpp"
+#include "screwsim/thread/geometry.hpp"
+
+namespace screwsim::thread {
+
+// Everything about one section that does not depend on the vertex: the plane, the screw's
+// matching half-plane, and the affine maps of its crest and root vertices.
+struct SectionFrame {
+  double cos_phi = 1.0, sin_phi = 0.0;
+  // Crest phase of the screw's matching half-plane: crests at u_ax = screw_phase + n p.
+  double screw_phase = 0.0;
+  // For the screw vertex (r, u_ax):  delta = -(m_t + u_ax a_z) / (r a_up + kappa a_z),
+  //   rho = e_t + r b_u + u_ax b_z + delta (r b_up + kappa b_z),
+  //   z   = t_z + r c_u + u_ax c_z + delta (r c_up + kappa c_z).
+  double m_t = 0, a_z = 0, a_up = 0, e_t = 0, b_u = 0, b_z = 0, b_up = 0, t_z = 0, c_u = 0,
+         c_z = 0, c_up = 0;
+  // Affine maps rho = rho0 + rho1 u_ax, z = z0 + z1 u_ax for r = c1 (crest) and r = c2 (root).
+  double crest_rho0 = 0, crest_rho1 = 0, crest_z0 = 0, crest_z1 = 0;
+  double root_rho0 = 0, root_rho1 = 0, root_z0 = 0, root_z1 = 0;
+  // {s}-coordinates of a point of P_phi:  q_s = rho b + z c + o  (b = R^T e_rho, c = R^T h_z,
+  // o = -R^T t).
+  Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ(), o = Vector3::Zero();
+};
+
+// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}).
+SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
+                              double sin_phi);
+
+// The screw's section vertex for a point (r, u_ax) of its matching half-plane.
+inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_ax, double* rho,
+                        double* z) {
+  const double den = r * f.a_up + kappa * f.a_z;
+  const double delta = std::abs(den) > 0.1 * r ? -(f.m_t + u_ax * f.a_z) / den : 0.0;
+  *rho = f.e_t + r * f.b_u + u_ax * f.b_z + delta * (r * f.b_up + kappa * f.b_z);
+  *z = f.t_z + r * f.c_u + u_ax * f.c_z + delta * (r * f.c_up + kappa * f.c_z);
+}
+
+// Writes the screw's section polyline with z ascending: vertices rho[i], z[i] and, per segment
+// i (from vertex i to i+1), the flank slope slope[i] = dr/du along the screw's own axis (+-s).
+// Only the part of the screw whose section may reach the axial window [z_min, z_max] of {h} is
+// written (plus the vertices just outside it). z is made non-decreasing (a no-op for tilts
+// below ~30 deg; beyond that the profile is no function of z and the model is not meaningful).
+// Returns the vertex count (0 when nothing reaches the window). Capacity: MaxProfileVertices.
+int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
+                 double* rho, double* z, double* slope);
+
+// Writes the hole's section polyline at angle phi (kappa phi = lead_phase in [0, p)), z
+// ascending, restricted to [max(0, z_min), min(depth, z_max)] extended to the next vertices.
+int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
+                double* rho, double* z);
+
+// Upper bound of the vertices either profile function writes for a thread of this length.
+inline int MaxProfileVertices(const ThreadGeometry& g) {
+  return 2 * static_cast<int>(std::ceil(g.length / g.pitch)) + 8;
+}
+
+// ---------------------------------------------------------------------------------------
+// Plane sweep. The visitor gets every strip of penetration, in z order:
+//   vis.Strip(seg, za, zb, rs_a, rs_b, rh_a, rh_b)  screw segment seg, za < zb, screw radii
+//        rs and hole radii rh at both ends, rs >= rh on the strip (equal at a crossing);
+//   vis.EndRegion()  after the last strip of a connected region.
+// Strip integrals (exact for linear radii), with d = rs - rh, sigma = rs + rh, h = zb - za:
+//   area          A   = h (d_a + d_b) / 2
+//   int z dA      M_z = h [za (2 d_a + d_b) + zb (d_a + 2 d_b)] / 6
+//   int rho dA    M_r = h [sigma_a (2 d_a + d_b) + sigma_b (d_a + 2 d_b)] / 12
+inline void StripMoments(double za, double zb, double rsa, double rsb, double rha, double rhb,
+                         double* area, double* mz, double* mr) {
+  const double h = zb - za, da = rsa - rha, db = rsb - rhb;
+  const double wa = 2.0 * da + db, wb = da + 2.0 * db;
+  *area += 0.5 * h * (da + db);
+  *mz += h * (za * wa + zb * wb) / 6.0;
+  *mr += h * ((rsa + rha) * wa + (rsb + rhb) * wb) / 12.0;
+}
+
+namespace detail {
+// r at z on segment i of a polyline (end values exactly at the vertices).
+inline double SegmentValue(const double* r, const double* z, int i, double zq) {
+  if (zq >= z[i + 1]) return r[i + 1];
+  if (zq <= z[i]) return r[i];
+  return r[i] + (r[i + 1] - r[i]) * (zq - z[i]) / (z[i + 1] - z[i]);
+}
+}  // namespace detail
+
+template <class Visitor>
+void SweepPenetration(const double* sr, const double* sz, int ns, const double* hr,
+                      const double* hz, int nh, Visitor& vis) {
+  using detail::SegmentValue;
+  if (ns < 2 || nh < 2) return;
+  const double z_lo = std::max(sz[0], hz[0]);
+  const double z_hi = std::min(sz[ns - 1], hz[nh - 1]);
+  if (!(z_lo < z_hi)) return;
+  int i = 0, j = 0;
+  while (i < ns - 2 && sz[i + 1] <= z_lo) ++i;
+  while (j < nh - 2 && hz[j + 1] <= z_lo) ++j;
+  double za = z_lo;
+  double rsa = SegmentValue(sr, sz, i, za), rha = SegmentValue(hr, hz, j, za);
+  bool open = false;
+  while (za < z_hi) {
+    const double zb = std::min(std::min(sz[i + 1], hz[j + 1]), z_hi);
+    const double rsb = SegmentValue(sr, sz, i, zb), rhb = SegmentValue(hr, hz, j, zb);
+    const double da = rsa - rha, db = rsb - rhb;
+    if (open && !(da > 0.0)) {
+      vis.EndRegion();
+      open = false;
+    }
+    if (zb > za) {
+      if (da > 0.0 && db > 0.0) {
+        vis.Strip(i, za, zb, rsa, rsb, rha, rhb);
+        open = true;
+      } else if (da > 0.0) {  // leaves the wall inside the strip
+        const double w = da / (da - db), zc = za + w * (zb - za);
+        const double rc = rsa + w * (rsb - rsa);
+        if (zc > za) vis.Strip(i, za, zc, rsa, rc, rha, rc);
+        vis.EndRegion();
+        open = false;
+      } else if (db > 0.0) {  // enters the wall inside the strip
+        const double w = da / (da - db), zc = za + w * (zb - za);
+        const double rc = rsa + w * (rsb - rsa);
+        if (zb > zc) {
+          vis.Strip(i, zc, zb, rc, rsb, rc, rhb);
+          open = true;
+        }
+      }
+    }
+    za = zb;
+    if (za >= z_hi) break;
+    while (i < ns - 2 && sz[i + 1] <= za) ++i;
+    while (j < nh - 2 && hz[j + 1] <= za) ++j;
+    rsa = SegmentValue(sr, sz, i, za);
+    rha = SegmentValue(hr, hz, j, za);
+  }
+  if (open) vis.EndRegion();
+}
+
+}  // namespace screwsim::thread

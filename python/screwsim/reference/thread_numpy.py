@@ -1,0 +1,234 @@
+"""A plain NumPy reference of the thread-interaction model (docs/THREAD_MODEL.md).
+
+Written apart from the C++ core and for clarity, not speed: explicit 3-D vectors for every
+vertex and force, the sweep as "interpolate both profiles on the merged breakpoints", strip
+integrals by Gauss-Legendre quadrature (exact for the quadratic integrands), forces in {h}
+coordinates. It defines the same model, so the tests compare the two to round-off.
+
+All lengths in m, angles in rad; a thread is any object with ``pitch``, ``major_radius``,
+``minor_radius`` and ``length`` (e.g. :class:`screwsim.ThreadGeometry`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+_GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(3)  # on [-1, 1]
+
+
+def profile_radius(thread, w):
+    """Triangle-wave radius at axial distance ``w`` from a crest (crest c1, roots c2)."""
+    w = np.asarray(w, dtype=float)
+    slope = 2.0 * (thread.major_radius - thread.minor_radius) / thread.pitch
+    return thread.major_radius - slope * np.abs(w - thread.pitch * np.round(w / thread.pitch))
+
+
+def _grid(phase, half, top):
+    """The ends 0 and ``top`` and every triangle-wave vertex phase + m half strictly between."""
+    m = np.arange(math.floor(-phase / half) - 1, math.ceil((top - phase) / half) + 2)
+    u = phase + m * half
+    return np.concatenate([[0.0], u[(u > 0.0) & (u < top)], [top]])
+
+
+def screw_profile(screw, X_hs, phi):
+    """The screw's section at ``phi``: (n, 2) vertices (rho, z) with z ascending, and the (n-1,)
+    flank slopes dr/du of its segments along the screw's own axis.
+
+    Each vertex of the screw's half-plane that is parallel to the section is moved along the
+    tangent of its helix onto the section's plane, then projected (first order in the tilt).
+    """
+    X_hs = np.asarray(X_hs, dtype=float)
+    R, t = X_hs[:3, :3], X_hs[:3, 3]
+    e_rho = np.array([math.cos(phi), math.sin(phi), 0.0])
+    m = np.array([-math.sin(phi), math.cos(phi), 0.0])  # normal of the section's plane
+    e_z = np.array([0.0, 0.0, 1.0])
+    a = R.T @ m
+    u = np.array([a[1], -a[0], 0.0])
+    if np.linalg.norm(u) < 1e-12:
+        u = np.array([(R.T @ e_rho)[0], (R.T @ e_rho)[1], 0.0])
+    u /= np.linalg.norm(u)
+    if (R @ u) @ e_rho < 0.0:
+        u = -u
+    u_perp = np.cross(e_z, u)
+    kappa = screw.pitch / (2.0 * math.pi)
+    phase = (kappa * math.atan2(u[1], u[0])) % screw.pitch
+    u_ax = _grid(phase, 0.5 * screw.pitch, screw.length)
+    r = profile_radius(screw, u_ax - phase)
+
+    points = []
+    for r_i, u_i in zip(r, u_ax):
+        base = t + R @ (r_i * u + u_i * e_z)
+        tangent = R @ (r_i * u_perp + kappa * e_z)
+        den = tangent @ m
+        delta = -(base @ m) / den if abs(den) > 0.1 * r_i else 0.0
+        q = base + delta * tangent
+        points.append((q @ e_rho, q[2]))
+    prof = np.array(points)
+    # flank of each segment: falling from a crest (-s) in the first half period, else rising
+    s = 2.0 * (screw.major_radius - screw.minor_radius) / screw.pitch
+    mid = 0.5 * (u_ax[1:] + u_ax[:-1]) - phase
+    frac = (mid / screw.pitch) % 1.0
+    slopes = np.where(frac < 0.5, -s, s)
+    if prof[-1, 1] < prof[0, 1]:
+        prof = prof[::-1].copy()
+        slopes = slopes[::-1].copy()
+    prof[:, 1] = np.maximum.accumulate(prof[:, 1])
+    return prof, slopes
+
+
+def hole_profile(hole, phi):
+    """The hole's section at ``phi``: (m, 2) vertices (rho, z), z ascending over [0, depth]."""
+    kappa = hole.pitch / (2.0 * math.pi)
+    phase = (kappa * (phi % (2.0 * math.pi))) % hole.pitch
+    z = _grid(phase, 0.5 * hole.pitch, hole.length)
+    return np.column_stack([profile_radius(hole, z - phase), z])
+
+
+def _strip_moments(za, zb, rs, rh):
+    """(area, int z dA, int rho dA) of {rh(z) < rho < rs(z), za < z < zb}, rs/rh callables."""
+    z = 0.5 * (za + zb) + 0.5 * (zb - za) * _GAUSS_T
+    w = 0.5 * (zb - za) * _GAUSS_W
+    d = rs(z) - rh(z)
+    return (w @ d, w @ (z * d), w @ (0.5 * (rs(z) ** 2 - rh(z) ** 2)))
+
+
+def penetration(screw_prof, slopes, hole_prof):
+    """The penetration regions of two section profiles.
+
+    Returns a list of regions; each region is a dict with ``polygon`` ((K, 2), counter-
+    clockwise), ``area``, ``centroid`` (rho, z) and ``pieces``: a list of dicts (``slope``,
+    ``area``, ``mz``, ``mr``), one per screw flank the region lies under.
+    """
+    sz, sr = screw_prof[:, 1], screw_prof[:, 0]
+    hz, hr = hole_prof[:, 1], hole_prof[:, 0]
+    z_lo, z_hi = max(sz[0], hz[0]), min(sz[-1], hz[-1])
+    if not z_lo < z_hi:
+        return []
+    zs = np.unique(np.concatenate([sz, hz, [z_lo, z_hi]]))
+    zs = zs[(zs >= z_lo) & (zs <= z_hi)]
+
+    def r_screw(z):
+        return np.interp(z, sz, sr)
+
+    def r_hole(z):
+        return np.interp(z, hz, hr)
+
+    regions, current = [], None
+    for za, zb in zip(zs[:-1], zs[1:]):
+        seg = int(np.searchsorted(sz, 0.5 * (za + zb), side="right")) - 1
+        seg = min(max(seg, 0), len(slopes) - 1)
+        da, db = r_screw(za) - r_hole(za), r_screw(zb) - r_hole(zb)
+        if current is not None and not da > 0:
+            regions.append(current)
+            current = None
+        # the part of the strip where d = r_screw - r_hole > 0 (d is linear in z)
+        if da > 0 and db > 0:
+            part = (za, zb)
+        elif da > 0 or db > 0:
+            zc = za + (zb - za) * da / (da - db)
+            part = (za, zc) if da > 0 else (zc, zb)
+        else:
+            continue
+        if part[1] > part[0]:
+            a, mz, mr = _strip_moments(part[0], part[1], r_screw, r_hole)
+            if current is None:
+                current = {"z": [part[0]], "pieces": []}
+            current["z"].append(part[1])
+            pieces = current["pieces"]
+            if pieces and pieces[-1]["seg"] == seg:
+                pieces[-1]["area"] += a
+                pieces[-1]["mz"] += mz
+                pieces[-1]["mr"] += mr
+            else:
+                pieces.append({"seg": seg, "slope": slopes[seg], "area": a, "mz": mz, "mr": mr})
+        if current is not None and not db > 0:  # the region ends inside this strip
+            regions.append(current)
+            current = None
+    if current is not None:
+        regions.append(current)
+
+    out = []
+    for reg in regions:
+        z = np.array(reg["z"])
+        top = np.column_stack([r_screw(z), z])
+        bottom = np.column_stack([r_hole(z), z])[::-1]
+        if abs(bottom[0, 0] - top[-1, 0]) <= 1e-12 * abs(top[-1, 0]):  # closes in a point
+            bottom = bottom[1:]
+        if len(bottom) and abs(bottom[-1, 0] - top[0, 0]) <= 1e-12 * abs(top[0, 0]):
+            bottom = bottom[:-1]
+        area = sum(p["area"] for p in reg["pieces"])
+        if not area > 0:
+            continue
+        centroid = np.array([sum(p["mr"] for p in reg["pieces"]),
+                             sum(p["mz"] for p in reg["pieces"])]) / area
+        out.append({"polygon": np.vstack([top, bottom]), "area": area, "centroid": centroid,
+                    "pieces": reg["pieces"]})
+    return out
+
+
+def section(screw, hole, phi, X_hs):
+    """Section at ``phi``: dict with ``screw_profile``, ``hole_profile``, ``regions`` (list of
+    polygons), ``region_areas``, ``region_centroids`` and ``overlap_area``."""
+    sp, slopes = screw_profile(screw, X_hs, phi)
+    hp = hole_profile(hole, phi)
+    regs = penetration(sp, slopes, hp)
+    return {
+        "screw_profile": sp,
+        "hole_profile": hp,
+        "regions": [r["polygon"] for r in regs],
+        "region_areas": np.array([r["area"] for r in regs]),
+        "region_centroids": np.array([r["centroid"] for r in regs]).reshape(-1, 2),
+        "overlap_area": float(sum(r["area"] for r in regs)),
+    }
+
+
+def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, sections):
+    """Wrench (6,) of the hole on the screw in {h}, torque about the origin of {s}.
+
+    Also returns a dict of by-products: ``normal_sum``, ``friction_sum``, ``overlap_volume``,
+    ``normal_force``, ``friction_force``.
+    """
+    X_hs = np.asarray(X_hs, dtype=float)
+    R, t = X_hs[:3, :3], X_hs[:3, 3]
+    V = np.zeros(6) if V_hs is None else np.asarray(V_hs, dtype=float)
+    v, w = V[:3], V[3:]
+    kappa = screw.pitch / (2.0 * math.pi)
+    dphi = 2.0 * math.pi / sections
+    force, torque = np.zeros(3), np.zeros(3)
+    normal_force, friction_force = np.zeros(3), np.zeros(3)
+    normal_sum = friction_sum = volume = 0.0
+    for j in range(sections):
+        phi = dphi * j
+        e_rho = np.array([math.cos(phi), math.sin(phi), 0.0])
+        sp, slopes = screw_profile(screw, X_hs, phi)
+        hp = hole_profile(hole, phi)
+        for reg in penetration(sp, slopes, hp):
+            for piece in reg["pieces"]:
+                if not (piece["area"] > 0 and piece["mr"] > 0):
+                    continue
+                rho_c, z_c = piece["mr"] / piece["area"], piece["mz"] / piece["area"]
+                q = rho_c * e_rho + np.array([0.0, 0.0, z_c])  # the centroid in {h}
+                x, y, _ = R.T @ (q - t)
+                r = math.hypot(x, y)
+                g = piece["slope"]
+                e_r = np.array([x / r, y / r, 0.0])
+                e_th = np.array([-y / r, x / r, 0.0])
+                n_s = e_r + g * kappa / r * e_th - g * np.array([0.0, 0.0, 1.0])
+                n = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
+                N = stiffness * piece["mr"] * dphi     # k * volume
+                vel = v + np.cross(w, q - t)
+                v_t = vel - (vel @ n) * n
+                f_n = -N * n
+                f_t = -friction * N * v_t / math.sqrt(v_t @ v_t + slip_velocity**2)
+                force += f_n + f_t
+                torque += np.cross(q - t, f_n + f_t)
+                normal_force += f_n
+                friction_force += f_t
+                normal_sum += N
+                friction_sum += float(np.linalg.norm(f_t))
+                volume += piece["mr"] * dphi
+    details = {"normal_sum": normal_sum, "friction_sum": friction_sum, "overlap_volume": volume,
+               "normal_force": normal_force, "friction_force": friction_force}
+    return np.concatenate([force, torque]), details
