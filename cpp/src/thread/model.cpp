@@ -1,5 +1,6 @@
 #include "screwsim/thread/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -23,67 +24,118 @@ inline double HolePhase(const ThreadGeometry& hole, double phi) {
   return ph;
 }
 
-// Merges the strips of a region that lie under one screw flank into a piece, and turns each
-// piece into its normal and friction force (model.hpp).
-struct PieceForces {
-  // section inputs
-  const SectionFrame* frame;
-  const double* slope;
-  double kappa, k_dphi, mu, v_slip2;
-  Vector3 v_s, w_s;  // twist of {s} in {s} coordinates
-  // the piece being accumulated
-  int seg = -1;
+// Turns each penetration region into one force element (paper III-A): its centroid q in {s}
+// coordinates (stored as area (q - o), o = -R^T p_HoSo being the same for every section), its
+// area, k * volume, and the flank slope of the screw segment under the centroid. The elements
+// of many sections are batched, then evaluated by AddPieceForces.
+struct PieceCollector {
+  const SectionFrame* frame = nullptr;
+  const double* slope = nullptr;  // screw flank slope per segment
+  const double* seg_z = nullptr;  // screw vertex z (the segments' ends)
+  double k_dphi = 0.0;
+  // per element: area (q - o) (in {s}), area, k * volume, flank slope
+  double *qx = nullptr, *qy = nullptr, *qz = nullptr, *areas = nullptr, *normal = nullptr,
+         *g = nullptr;
+  double* s[12] = {};  // scratch arrays for AddPieceForces
+  int n = 0;
+  double volume = 0.0;  // sum of mr (times dphi later)
+  // the region being accumulated
+  int first_seg = -1, last_seg = -1;
   double area = 0.0, mz = 0.0, mr = 0.0;
-  // totals, in {s} coordinates
-  Vector3 force = Vector3::Zero(), torque = Vector3::Zero();
-  Vector3 normal = Vector3::Zero(), friction = Vector3::Zero();
-  double normal_sum = 0.0, friction_sum = 0.0, volume = 0.0, radius_moment = 0.0;
-  int pieces = 0;
 
   void Strip(int i, double za, double zb, double rsa, double rsb, double rha, double rhb) {
-    if (i != seg) {
-      Flush();
-      seg = i;
-    }
+    if (first_seg < 0) first_seg = i;
+    last_seg = i;
     StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr);
   }
-  void EndRegion() { Flush(); }
 
-  void Flush() {
-    if (area > 0.0 && mr > 0.0) AddPiece();
-    seg = -1;
+  void EndRegion() {
+    if (area > 0.0 && mr > 0.0) {
+      // the segment under the centroid: z_c = mz / area <= seg_z[seg + 1]
+      int seg = first_seg;
+      while (seg < last_seg && seg_z[seg + 1] * area < mz) ++seg;
+      // area * (q - o) = mr b + mz c; the division waits for the vectorized pass
+      const Vector3 aq = mr * frame->b + mz * frame->c;
+      qx[n] = aq.x();
+      qy[n] = aq.y();
+      qz[n] = aq.z();
+      areas[n] = area;
+      normal[n] = k_dphi * mr;  // k * volume
+      g[n] = slope[seg];
+      volume += mr;
+      ++n;
+    }
+    first_seg = -1;
     area = mz = mr = 0.0;
   }
-
-  void AddPiece() {
-    const double rho_c = mr / area, z_c = mz / area;
-    const Vector3 q = rho_c * frame->b + z_c * frame->c + frame->o;  // centroid, {s} coords
-    const double r2 = q.x() * q.x() + q.y() * q.y();
-    if (!(r2 > 0.0)) return;
-    const double inv_r = 1.0 / std::sqrt(r2);
-    const double g = slope[seg];
-    const double gk = g * kappa * inv_r * inv_r;
-    // n ~ e_r + g (kappa / r) e_theta - g e_u
-    Vector3 n(q.x() * inv_r - gk * q.y(), q.y() * inv_r + gk * q.x(), -g);
-    n *= 1.0 / std::sqrt(1.0 + g * g * (1.0 + kappa * kappa * inv_r * inv_r));
-    const double N = k_dphi * mr;  // k * volume
-    const Vector3 fn = -N * n;
-    const Vector3 vel = v_s + w_s.cross(q);
-    const Vector3 vt = vel - vel.dot(n) * n;
-    const double vt2 = vt.squaredNorm();
-    const Vector3 ft = (-mu * N / std::sqrt(vt2 + v_slip2)) * vt;
-    const Vector3 f = fn + ft;
-    force += f;
-    torque += q.cross(f);
-    normal += fn;
-    friction += ft;
-    normal_sum += N;
-    friction_sum += mu * N * std::sqrt(vt2 / (vt2 + v_slip2));
-    volume += mr;
-    radius_moment += N / inv_r;
-    ++pieces;
-  }
 };
+
+// Sums of the forces of a batch of pieces, in {s} coordinates.
+struct ForceSums {
+  Vector3 force = Vector3::Zero(), torque = Vector3::Zero();
+  Vector3 normal = Vector3::Zero(), friction = Vector3::Zero();
+  double normal_sum = 0.0, friction_sum = 0.0, radius_moment = 0.0;
+  int pieces = 0;
+};
+
+// Forces of the batched pieces [0, n) (model.hpp) as array expressions over the collector's
+// buffers: Eigen evaluates them in SIMD packets, so the square roots and divisions of several
+// pieces proceed at once. Everything in {s} coordinates.
+void AddPieceForces(const PieceCollector& c, const Vector3& o, double kappa, double mu,
+                    double v_slip2, bool friction_on, const Vector3& v_s, const Vector3& w_s,
+                    ForceSums* sums) {
+  using Eigen::ArrayXd;
+  using Map = Eigen::Map<ArrayXd>;
+  const int n = c.n;
+  if (n == 0) return;
+  const Map N(c.normal, n), g(c.g, n);
+  Map r(c.s[0], n), inv(c.s[1], n), nx(c.s[2], n), ny(c.s[3], n), nz(c.s[4], n);
+  Map x(c.s[9], n), y(c.s[10], n), z(c.s[11], n);
+  inv = Map(c.areas, n).inverse();
+  x = Map(c.qx, n) * inv + o.x();
+  y = Map(c.qy, n) * inv + o.y();
+  z = Map(c.qz, n) * inv + o.z();
+  // n ~ e_r + g (kappa / r) e_theta - g e_u; times r^2:
+  //   n ~ (r x - g kappa y, r y + g kappa x, -g r^2),  |.|^2 = r^2 (r^2 (1 + g^2) + g^2 kappa^2)
+  r = (x.square() + y.square()).max(1e-300).sqrt();
+  inv = (r.square() * (r.square() * (1.0 + g.square()) + (kappa * g).square())).rsqrt();
+  nx = (r * x - kappa * g * y) * inv;
+  ny = (r * y + kappa * g * x) * inv;
+  nz = -g * r.square() * inv;
+  // normal forces -N n and their moments q x f
+  Vector3 normal(-(N * nx).sum(), -(N * ny).sum(), -(N * nz).sum());
+  Vector3 torque(-(N * (y * nz - z * ny)).sum(), -(N * (z * nx - x * nz)).sum(),
+                 -(N * (x * ny - y * nx)).sum());
+  Vector3 friction = Vector3::Zero();
+  if (friction_on) {
+    // velocity of the screw at q relative to the hole, its part tangent to the flank, and
+    // f_t = -mu N v_t / sqrt(|v_t|^2 + v_slip^2)
+    Map tx(c.s[5], n), ty(c.s[6], n), tz(c.s[7], n), cf(c.s[1], n);
+    tx = v_s.x() + w_s.y() * z - w_s.z() * y;
+    ty = v_s.y() + w_s.z() * x - w_s.x() * z;
+    tz = v_s.z() + w_s.x() * y - w_s.y() * x;
+    Map vn(c.s[0], n);  // r is no longer needed once radius_moment is summed
+    sums->radius_moment += (N * r).sum();
+    vn = tx * nx + ty * ny + tz * nz;
+    tx -= vn * nx;
+    ty -= vn * ny;
+    tz -= vn * nz;
+    vn = tx.square() + ty.square() + tz.square();  // |v_t|^2
+    cf = mu * N * (vn + v_slip2).rsqrt();
+    friction = Vector3(-(cf * tx).sum(), -(cf * ty).sum(), -(cf * tz).sum());
+    torque -= Vector3((cf * (y * tz - z * ty)).sum(), (cf * (z * tx - x * tz)).sum(),
+                      (cf * (x * ty - y * tx)).sum());
+    sums->friction_sum += (cf * vn.sqrt()).sum();
+  } else {
+    sums->radius_moment += (N * r).sum();
+  }
+  sums->normal += normal;
+  sums->friction += friction;
+  sums->force += normal + friction;
+  sums->torque += torque;
+  sums->normal_sum += N.sum();
+  sums->pieces += n;
+}
 
 // Records each region's polygon, area and centroid (for CalcThreadSection).
 struct RegionRecorder {
@@ -192,9 +244,18 @@ ThreadData::ThreadData(const ThreadModel& model) {
   const int ns = MaxProfileVertices(model.screw()), nh = MaxProfileVertices(model.hole());
   screw_rho.resize(ns);
   screw_z.resize(ns);
+  screw_k.resize(ns);
   screw_slope.resize(ns);
   hole_rho.resize(nh);
   hole_z.resize(nh);
+  hole_k.resize(nh);
+  // a section has fewer pieces than merged breakpoints
+  // pieces of up to ~16 sections per batch (a section has fewer pieces than ns + nh)
+  piece_capacity = std::max(512, ns + nh);
+  for (auto* v : {&piece_qx, &piece_qy, &piece_qz, &piece_area, &piece_normal, &piece_slope}) {
+    v->resize(piece_capacity);
+  }
+  piece_scratch.resize(12 * piece_capacity);
 }
 
 void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
@@ -206,39 +267,58 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   const int N = model.sections();
   const double dphi = kTwoPi / N;
 
-  PieceForces acc;
-  acc.slope = data->screw_slope.data();
-  acc.kappa = screw.lead_per_radian();
-  acc.k_dphi = set.stiffness * dphi;
-  acc.mu = set.friction;
-  acc.v_slip2 = set.slip_velocity * set.slip_velocity;
-  acc.v_s = R.transpose() * V_hs.head<3>();
-  acc.w_s = R.transpose() * V_hs.tail<3>();
+  const Vector3 v_s = R.transpose() * V_hs.head<3>();
+  const Vector3 w_s = R.transpose() * V_hs.tail<3>();
+  const double kappa = screw.lead_per_radian();
+  const bool friction_on =
+      set.friction > 0.0 && (v_s.squaredNorm() > 0.0 || w_s.squaredNorm() > 0.0);
+  const double v_slip2 = set.slip_velocity * set.slip_velocity;
+
+  PieceCollector pc;
+  pc.slope = data->screw_slope.data();
+  pc.seg_z = data->screw_z.data();
+  pc.k_dphi = set.stiffness * dphi;
+  pc.qx = data->piece_qx.data();
+  pc.qy = data->piece_qy.data();
+  pc.qz = data->piece_qz.data();
+  pc.areas = data->piece_area.data();
+  pc.normal = data->piece_normal.data();
+  pc.g = data->piece_slope.data();
+  for (int k = 0; k < 12; ++k) pc.s[k] = data->piece_scratch.data() + k * data->piece_capacity;
+  const Vector3 o = -(R.transpose() * X_hs.translation());
+  ForceSums sums;
 
   double* sr = data->screw_rho.data();
   double* sz = data->screw_z.data();
+  double* sk = data->screw_k.data();
+  double* slope = data->screw_slope.data();
   double* hr = data->hole_rho.data();
   double* hz = data->hole_z.data();
-  double* slope = data->screw_slope.data();
+  double* hk = data->hole_k.data();
   for (int j = 0; j < N; ++j) {
     const SectionFrame frame = MakeSectionFrame(screw, X_hs, model.cos_phi(j), model.sin_phi(j));
-    const int ns = ScrewProfile(screw, frame, 0.0, hole.length, sr, sz, slope);
+    const int ns = ScrewProfile(screw, frame, 0.0, hole.length, sr, sz, sk, slope);
     if (ns < 2) continue;
     const int nh = HoleProfile(hole, HolePhase(hole, model.section_angle(j)), sz[0], sz[ns - 1],
-                               hr, hz);
+                               hr, hz, hk);
     if (nh < 2) continue;
-    acc.frame = &frame;
-    SweepPenetration(sr, sz, ns, hr, hz, nh, acc);
+    if (pc.n + ns + nh > data->piece_capacity) {  // a section adds fewer than ns + nh
+      AddPieceForces(pc, o, kappa, set.friction, v_slip2, friction_on, v_s, w_s, &sums);
+      pc.n = 0;
+    }
+    pc.frame = &frame;
+    SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{hr, hz, hk, nh}, pc);
   }
-  out->F_s_h.head<3>() = R * acc.force;
-  out->F_s_h.tail<3>() = R * acc.torque;
-  out->normal_force_h = R * acc.normal;
-  out->friction_force_h = R * acc.friction;
-  out->normal_sum = acc.normal_sum;
-  out->friction_sum = acc.friction_sum;
-  out->overlap_volume = acc.volume * dphi;
-  out->contact_radius = acc.normal_sum > 0.0 ? acc.radius_moment / acc.normal_sum : 0.0;
-  out->pieces = acc.pieces;
+  AddPieceForces(pc, o, kappa, set.friction, v_slip2, friction_on, v_s, w_s, &sums);
+  out->F_s_h.head<3>() = R * sums.force;
+  out->F_s_h.tail<3>() = R * sums.torque;
+  out->normal_force_h = R * sums.normal;
+  out->friction_force_h = R * sums.friction;
+  out->normal_sum = sums.normal_sum;
+  out->friction_sum = sums.friction_sum;
+  out->overlap_volume = pc.volume * dphi;
+  out->contact_radius = sums.normal_sum > 0.0 ? sums.radius_moment / sums.normal_sum : 0.0;
+  out->pieces = sums.pieces;
 }
 
 void CalcThreadSection(const ThreadModel& model, double phi, const Isometry3& X_hs,
@@ -251,17 +331,21 @@ void CalcThreadSection(const ThreadModel& model, double phi, const Isometry3& X_
   if (phi_w < 0.0) phi_w += kTwoPi;
   const SectionFrame frame = MakeSectionFrame(screw, X_hs, std::cos(phi), std::sin(phi));
   const int ns_max = MaxProfileVertices(screw), nh_max = MaxProfileVertices(hole);
-  std::vector<double> sr(ns_max), sz(ns_max), slope(ns_max), hr(nh_max), hz(nh_max);
+  std::vector<double> sr(ns_max), sz(ns_max), sk(ns_max), slope(ns_max), hr(nh_max), hz(nh_max),
+      hk(nh_max);
   const double inf = std::numeric_limits<double>::infinity();
-  const int ns = ScrewProfile(screw, frame, -inf, inf, sr.data(), sz.data(), slope.data());
-  const int nh = HoleProfile(hole, HolePhase(hole, phi_w), -inf, inf, hr.data(), hz.data());
+  const int ns =
+      ScrewProfile(screw, frame, -inf, inf, sr.data(), sz.data(), sk.data(), slope.data());
+  const int nh =
+      HoleProfile(hole, HolePhase(hole, phi_w), -inf, inf, hr.data(), hz.data(), hk.data());
   out->screw_rho.assign(sr.begin(), sr.begin() + ns);
   out->screw_z.assign(sz.begin(), sz.begin() + ns);
   out->hole_rho.assign(hr.begin(), hr.begin() + nh);
   out->hole_z.assign(hz.begin(), hz.begin() + nh);
   out->region_start.push_back(0);
   RegionRecorder rec{out, {}, {}, {}, {}};
-  SweepPenetration(sr.data(), sz.data(), ns, hr.data(), hz.data(), nh, rec);
+  SweepPenetration(Polyline{sr.data(), sz.data(), sk.data(), ns},
+                   Polyline{hr.data(), hz.data(), hk.data(), nh}, rec);
 }
 
 }  // namespace screwsim::thread

@@ -10,15 +10,26 @@ namespace {
 
 // Profile radius of a thread at axial coordinate w measured from a crest.
 inline double ProfileRadius(const ThreadGeometry& g, double w) {
-  const double t = w / g.pitch - std::floor(w / g.pitch);  // in [0, 1): 0 crest, 1/2 root
+  const double q = w / g.pitch;
+  const double t = q - static_cast<double>(static_cast<long>(q) - (q < static_cast<long>(q)));
+  // t in [0, 1): 0 crest, 1/2 root
   return g.major_radius - g.flank_slope() * g.pitch * std::min(t, 1.0 - t);
 }
 
 // Slope dr/du on grid interval m (from vertex m to m + 1): crests at even m.
 inline double IntervalSlope(long m, double s) { return (m % 2 == 0) ? -s : s; }
 
-inline long FloorDiv(double x, double h) { return static_cast<long>(std::floor(x / h)); }
-inline long CeilDiv(double x, double h) { return static_cast<long>(std::ceil(x / h)); }
+// floor(x / h) and ceil(x / h) without the libm calls (|x / h| is far below 2^62 here).
+inline long FloorDiv(double x, double h) {
+  const double q = x / h;
+  const long t = static_cast<long>(q);
+  return t - (q < static_cast<double>(t));
+}
+inline long CeilDiv(double x, double h) {
+  const double q = x / h;
+  const long t = static_cast<long>(q);
+  return t + (q > static_cast<double>(t));
+}
 
 void AffineMap(const SectionFrame& f, double kappa, double r, double* rho0, double* rho1,
                double* z0, double* z1) {
@@ -35,12 +46,19 @@ void AffineMap(const SectionFrame& f, double kappa, double r, double* rho0, doub
   *z1 = f.c_z + d1 * tc;
 }
 
-// Vertices of a triangle-wave grid u_m = phase + m h (m even: crest) covering [lo, hi]
-// clipped to [0, top]: the first vertex is the grid vertex at or below lo, or the end 0; the
-// last the grid vertex at or above hi, or the end `top`. Calls emit(u, m, on_grid) in order,
-// m being the grid interval that starts at (or contains) u.
-template <class Emit>
-int GridVertices(double phase, double h, double lo, double hi, double top, Emit&& emit) {
+// The vertices of a triangle-wave grid u_m = phase + m h (m even: crest) covering [lo, hi],
+// clipped to [0, top]: the first vertex is the grid vertex at or below lo, or the end 0; then
+// the grid vertices m_first + 1 .. m_last strictly inside; the last is the grid vertex
+// m_end (at or above hi) or the end `top`. m_first is the grid interval that starts at (or
+// contains) the first vertex.
+struct GridRange {
+  long m_first = 0, m_last = 0, m_end = 0;
+  bool start_on_grid = false, end_on_grid = false;
+  double u_start = 0.0, u_end = 0.0;
+  int count() const { return static_cast<int>(m_last - m_first) + 2; }
+};
+
+bool MakeGridRange(double phase, double h, double lo, double hi, double top, GridRange* g) {
   const long m_lo = FloorDiv(lo - phase, h), m_hi = CeilDiv(hi - phase, h);
   long m = m_lo;
   bool start_on_grid = phase + m * h >= 0.0;
@@ -48,21 +66,32 @@ int GridVertices(double phase, double h, double lo, double hi, double top, Emit&
     while (phase + (m + 1) * h <= 0.0) ++m;
     start_on_grid = phase + m * h >= 0.0;
   }
-  const double u_start = start_on_grid ? phase + m * h : 0.0;
-  const bool end_on_grid = phase + m_hi * h <= top;
-  const double u_end = end_on_grid ? phase + m_hi * h : top;
-  if (!(u_start < u_end)) return 0;
-  int n = 0;
-  emit(u_start, m, start_on_grid);
-  ++n;
-  for (++m;; ++m) {
-    const double u = phase + m * h;
-    if (end_on_grid ? m >= m_hi : !(u < u_end)) break;
-    emit(u, m, true);
-    ++n;
+  g->u_start = start_on_grid ? phase + m * h : 0.0;
+  g->end_on_grid = phase + m_hi * h <= top;
+  g->u_end = g->end_on_grid ? phase + m_hi * h : top;
+  if (!(g->u_start < g->u_end)) return false;
+  long last = m_hi - 1;
+  if (!g->end_on_grid) {
+    while (last > m && !(phase + last * h < top)) --last;
   }
-  emit(u_end, end_on_grid ? m_hi : m - 1, end_on_grid);
-  return n + 1;
+  g->m_first = m;
+  g->m_last = last;
+  g->m_end = m_hi;
+  g->start_on_grid = start_on_grid;
+  return true;
+}
+
+// Makes z non-decreasing and writes the segment slopes drho/dz (0 for zero-length segments).
+void FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
+  double z_prev = z[0];
+  for (int i = 1; i < n; ++i) z_prev = z[i] = std::max(z[i], z_prev);
+  // independent iterations (vectorizable): no division by a zero length is ever made
+  for (int i = 0; i + 1 < n; ++i) {
+    const double dz = z[i + 1] - z[i];
+    const double q = (rho[i + 1] - rho[i]) / (dz > 0.0 ? dz : 1.0);
+    drho_dz[i] = dz > 0.0 ? q : 0.0;
+  }
+  drho_dz[n - 1] = 0.0;
 }
 
 }  // namespace
@@ -81,11 +110,11 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
   f.o = -(R.transpose() * t);
   // Radial direction u of the screw's half-plane parallel to P_phi: u . a = 0, u . b > 0.
   double ux = a.y(), uy = -a.x();
-  double nrm = std::hypot(ux, uy);
+  double nrm = std::sqrt(ux * ux + uy * uy);
   if (nrm < 1e-12) {  // screw axis normal to P_phi (a 90 deg tilt): any u will do
     ux = f.b.x();
     uy = f.b.y();
-    nrm = std::hypot(ux, uy);
+    nrm = std::sqrt(ux * ux + uy * uy);
     if (nrm < 1e-12) {
       ux = 1.0;
       uy = 0.0;
@@ -99,8 +128,9 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
     uy = -uy;
   }
   const double upx = -uy, upy = ux;  // u_perp = s_z x u
-  double phase = std::fmod(kappa * std::atan2(uy, ux), screw.pitch);
+  double phase = kappa * std::atan2(uy, ux);  // in [-p/2, p/2]
   if (phase < 0.0) phase += screw.pitch;
+  if (phase >= screw.pitch) phase -= screw.pitch;
   f.screw_phase = phase;
   f.m_t = -sin_phi * t.x() + cos_phi * t.y();
   f.e_t = cos_phi * t.x() + sin_phi * t.y();
@@ -120,7 +150,7 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
 }
 
 int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
-                 double* rho, double* z, double* slope) {
+                 double* rho, double* z, double* drho_dz, double* slope) {
   const double h = 0.5 * screw.pitch, L = screw.length, s = screw.flank_slope();
   const double kappa = screw.lead_per_radian();
   // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
@@ -133,44 +163,73 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
     u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
     if (!(u_lo < u_hi)) return 0;
   }
-  int k = 0;
-  const int n = GridVertices(f.screw_phase, h, u_lo, u_hi, L, [&](double u, long m, bool grid) {
-    if (grid && m % 2 == 0) {
+  const double phase = f.screw_phase;
+  GridRange g;
+  if (!MakeGridRange(phase, h, u_lo, u_hi, L, &g)) return 0;
+  const int n = g.count();
+  // z ascending: in every sane pose the screw's axis points out of the hole (s_z ~ -h_z), so
+  // z falls with u and the vertices are written from the back.
+  const bool backwards = f.crest_z1 < 0.0;
+  const int step = backwards ? -1 : 1;
+  int k = backwards ? n - 1 : 0;          // vertex index of the next vertex in u order
+  int sk = backwards ? n - 2 : 0;         // segment index of the next segment in u order
+  auto grid_vertex = [&](long m, double u) {
+    if (m % 2 == 0) {
       rho[k] = f.crest_rho0 + f.crest_rho1 * u;
       z[k] = f.crest_z0 + f.crest_z1 * u;
-    } else if (grid) {
+    } else {
       rho[k] = f.root_rho0 + f.root_rho1 * u;
       z[k] = f.root_z0 + f.root_z1 * u;
-    } else {
-      ScrewVertex(f, kappa, ProfileRadius(screw, u - f.screw_phase), u, &rho[k], &z[k]);
     }
-    slope[k] = IntervalSlope(m, s);
-    ++k;
-  });
-  if (n < 2) return 0;
-  // z ascending: the screw's axis points out of the hole (s_z ~ -h_z) in every sane pose.
-  if (z[n - 1] < z[0]) {
-    std::reverse(rho, rho + n);
-    std::reverse(z, z + n);
-    std::reverse(slope, slope + n - 1);
+  };
+  if (g.start_on_grid) {
+    grid_vertex(g.m_first, g.u_start);
+  } else {
+    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start, &rho[k], &z[k]);
   }
-  for (int i = 1; i < n; ++i) z[i] = std::max(z[i], z[i - 1]);
+  slope[sk] = IntervalSlope(g.m_first, s);
+  k += step;
+  sk += step;
+  for (long m = g.m_first + 1; m <= g.m_last; ++m) {
+    grid_vertex(m, phase + m * h);
+    slope[sk] = IntervalSlope(m, s);
+    k += step;
+    sk += step;
+  }
+  if (g.end_on_grid) {
+    grid_vertex(g.m_end, g.u_end);
+  } else {
+    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &rho[k], &z[k]);
+  }
+  FinishProfile(rho, z, drho_dz, n);
   return n;
 }
 
 int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
-                double* rho, double* z) {
+                double* rho, double* z, double* drho_dz) {
+  const double s = hole.flank_slope();
   const double h = 0.5 * hole.pitch;
   const double a = std::max(0.0, z_min), b = std::min(hole.length, z_max);
   if (!(a < b)) return 0;
-  int k = 0;
-  const int n = GridVertices(lead_phase, h, a, b, hole.length, [&](double u, long m, bool grid) {
-    rho[k] = !grid ? ProfileRadius(hole, u - lead_phase)
-                   : (m % 2 == 0 ? hole.major_radius : hole.minor_radius);
-    z[k] = u;
-    ++k;
-  });
-  return n < 2 ? 0 : n;
+  GridRange g;
+  if (!MakeGridRange(lead_phase, h, a, b, hole.length, &g)) return 0;
+  const int n = g.count();
+  // the hole's axis is h_z, so drho/dz is the flank slope of the grid interval
+  rho[0] = g.start_on_grid ? (g.m_first % 2 == 0 ? hole.major_radius : hole.minor_radius)
+                           : ProfileRadius(hole, g.u_start - lead_phase);
+  z[0] = g.u_start;
+  drho_dz[0] = IntervalSlope(g.m_first, s);
+  int k = 1;
+  for (long m = g.m_first + 1; m <= g.m_last; ++m, ++k) {
+    rho[k] = m % 2 == 0 ? hole.major_radius : hole.minor_radius;
+    z[k] = lead_phase + m * h;
+    drho_dz[k] = IntervalSlope(m, s);
+  }
+  rho[k] = g.end_on_grid ? (g.m_end % 2 == 0 ? hole.major_radius : hole.minor_radius)
+                         : ProfileRadius(hole, g.u_end - lead_phase);
+  z[k] = g.u_end;
+  drho_dz[k] = 0.0;
+  return n;
 }
 
 }  // namespace screwsim::thread

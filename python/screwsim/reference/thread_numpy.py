@@ -98,8 +98,8 @@ def penetration(screw_prof, slopes, hole_prof):
     """The penetration regions of two section profiles.
 
     Returns a list of regions; each region is a dict with ``polygon`` ((K, 2), counter-
-    clockwise), ``area``, ``centroid`` (rho, z) and ``pieces``: a list of dicts (``slope``,
-    ``area``, ``mz``, ``mr``), one per screw flank the region lies under.
+    clockwise), ``area``, ``centroid`` (rho, z), ``mr`` (int rho dA) and ``slope``: the flank
+    slope dr/du of the screw segment whose z-range holds the centroid.
     """
     sz, sr = screw_prof[:, 1], screw_prof[:, 0]
     hz, hr = hole_prof[:, 1], hole_prof[:, 0]
@@ -161,10 +161,12 @@ def penetration(screw_prof, slopes, hole_prof):
         area = sum(p["area"] for p in reg["pieces"])
         if not area > 0:
             continue
-        centroid = np.array([sum(p["mr"] for p in reg["pieces"]),
-                             sum(p["mz"] for p in reg["pieces"])]) / area
+        mr = sum(p["mr"] for p in reg["pieces"])
+        centroid = np.array([mr, sum(p["mz"] for p in reg["pieces"])]) / area
+        seg = int(np.searchsorted(sz, centroid[1], side="left")) - 1
+        seg = min(max(seg, 0), len(slopes) - 1)
         out.append({"polygon": np.vstack([top, bottom]), "area": area, "centroid": centroid,
-                    "pieces": reg["pieces"]})
+                    "mr": mr, "slope": slopes[seg]})
     return out
 
 
@@ -205,30 +207,29 @@ def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, 
         sp, slopes = screw_profile(screw, X_hs, phi)
         hp = hole_profile(hole, phi)
         for reg in penetration(sp, slopes, hp):
-            for piece in reg["pieces"]:
-                if not (piece["area"] > 0 and piece["mr"] > 0):
-                    continue
-                rho_c, z_c = piece["mr"] / piece["area"], piece["mz"] / piece["area"]
-                q = rho_c * e_rho + np.array([0.0, 0.0, z_c])  # the centroid in {h}
-                x, y, _ = R.T @ (q - t)
-                r = math.hypot(x, y)
-                g = piece["slope"]
-                e_r = np.array([x / r, y / r, 0.0])
-                e_th = np.array([-y / r, x / r, 0.0])
-                n_s = e_r + g * kappa / r * e_th - g * np.array([0.0, 0.0, 1.0])
-                n = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
-                N = stiffness * piece["mr"] * dphi     # k * volume
-                vel = v + np.cross(w, q - t)
-                v_t = vel - (vel @ n) * n
-                f_n = -N * n
-                f_t = -friction * N * v_t / math.sqrt(v_t @ v_t + slip_velocity**2)
-                force += f_n + f_t
-                torque += np.cross(q - t, f_n + f_t)
-                normal_force += f_n
-                friction_force += f_t
-                normal_sum += N
-                friction_sum += float(np.linalg.norm(f_t))
-                volume += piece["mr"] * dphi
+            if not reg["mr"] > 0:
+                continue
+            rho_c, z_c = reg["centroid"]
+            q = rho_c * e_rho + np.array([0.0, 0.0, z_c])  # the centroid in {h}
+            x, y, _ = R.T @ (q - t)
+            r = math.hypot(x, y)
+            g = reg["slope"]
+            e_r = np.array([x / r, y / r, 0.0])
+            e_th = np.array([-y / r, x / r, 0.0])
+            n_s = e_r + g * kappa / r * e_th - g * np.array([0.0, 0.0, 1.0])
+            n = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
+            N = stiffness * reg["mr"] * dphi     # k * volume
+            vel = v + np.cross(w, q - t)
+            v_t = vel - (vel @ n) * n
+            f_n = -N * n
+            f_t = -friction * N * v_t / math.sqrt(v_t @ v_t + slip_velocity**2)
+            force += f_n + f_t
+            torque += np.cross(q - t, f_n + f_t)
+            normal_force += f_n
+            friction_force += f_t
+            normal_sum += N
+            friction_sum += float(np.linalg.norm(f_t))
+            volume += reg["mr"] * dphi
     details = {"normal_sum": normal_sum, "friction_sum": friction_sum, "overlap_volume": volume,
                "normal_force": normal_force, "friction_force": friction_force}
     return np.concatenate([force, torque]), details

@@ -7,13 +7,13 @@
 //          about the origin of {s} (the screw's tip point on its axis).
 //
 // Model. N sections phi_j = 2 pi j / N, dphi = 2 pi / N (section.hpp). Each penetration
-// region of a section is split at the screw's vertices into pieces P, each under one straight
-// flank of the screw. A piece with area A_P and centroid (rho_P, z_P) in P_phi stands for the
-// ring sector swept by dphi, of volume V_P = A_P rho_P dphi (Pappus), and carries
-//
+// region P of a section (area A_P, centroid (rho_P, z_P) in P_phi) is one force element, as in
+// the paper: it stands for the ring sector swept by dphi, of volume V_P = A_P rho_P dphi
+// (Pappus), and carries
 //   normal force     N_P = k V_P,   k in N/m^3 (= N per m^2 of section area per m of arc),
 //                    on the screw along -n_P, n_P the unit outward normal of the screw's
-//                    helical flank at the centroid's 3-D point q = rho_P e_rho + z_P h_z:
+//                    helical flank under the centroid (the flank of the screw segment whose
+//                    z-range holds z_P), at the centroid's 3-D point q = rho_P e_rho + z_P h_z:
 //                    in {s}-cylindrical coordinates (r, theta, u) of q,
 //                        n ~ e_r + g (kappa / r) e_theta - g e_u,   g = dr/du = +-s,
 //                    the gradient of r - f(u - kappa theta). Its e_theta ("lead") component
@@ -41,7 +41,7 @@ namespace screwsim::thread {
 inline constexpr double kDefaultStiffness = 7.0e8;      // k (N/m^3)
 inline constexpr double kDefaultFriction = 0.15;        // mu: lubricated steel on steel
 inline constexpr double kDefaultSlipVelocity = 1.0e-4;  // v_slip (m/s)
-inline constexpr int kDefaultSections = 32;             // N
+inline constexpr int kDefaultSections = 20;             // N
 inline constexpr double kDefaultHoleScale = 1.07;       // hole radii / screw radii (paper)
 
 struct ThreadSettings {
@@ -82,7 +82,13 @@ class ThreadModel {
 // construction, so CalcThreadWrench never allocates.
 struct ThreadData {
   explicit ThreadData(const ThreadModel& model);
-  std::vector<double> screw_rho, screw_z, screw_slope, hole_rho, hole_z;
+  // section profiles: vertices, segment slopes drho/dz, screw flank slopes dr/du
+  std::vector<double> screw_rho, screw_z, screw_k, screw_slope, hole_rho, hole_z, hole_k;
+  // a batch of force elements (regions): area x centroid offset in {s}, area, k * volume,
+  // flank slope
+  std::vector<double> piece_qx, piece_qy, piece_qz, piece_area, piece_normal, piece_slope;
+  int piece_capacity = 0;
+  std::vector<double> piece_scratch;  // 12 x piece_capacity, for the force evaluation
 };
 
 // The wrench and its by-products.

@@ -69,19 +69,21 @@ inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_
   *z = f.t_z + r * f.c_u + u_ax * f.c_z + delta * (r * f.c_up + kappa * f.c_z);
 }
 
-// Writes the screw's section polyline with z ascending: vertices rho[i], z[i] and, per segment
-// i (from vertex i to i+1), the flank slope slope[i] = dr/du along the screw's own axis (+-s).
+// Writes the screw's section polyline with z ascending: vertices rho[i], z[i]; per segment i
+// (from vertex i to i+1) its slope drho_dz[i] in the section (0 for a zero-length segment) and
+// its flank slope slope[i] = dr/du along the screw's own axis (+-s).
 // Only the part of the screw whose section may reach the axial window [z_min, z_max] of {h} is
 // written (plus the vertices just outside it). z is made non-decreasing (a no-op for tilts
 // below ~30 deg; beyond that the profile is no function of z and the model is not meaningful).
 // Returns the vertex count (0 when nothing reaches the window). Capacity: MaxProfileVertices.
 int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
-                 double* rho, double* z, double* slope);
+                 double* rho, double* z, double* drho_dz, double* slope);
 
 // Writes the hole's section polyline at angle phi (kappa phi = lead_phase in [0, p)), z
-// ascending, restricted to [max(0, z_min), min(depth, z_max)] extended to the next vertices.
+// ascending, restricted to [max(0, z_min), min(depth, z_max)] extended to the next vertices,
+// with the slopes drho_dz of its segments.
 int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
-                double* rho, double* z);
+                double* rho, double* z, double* drho_dz);
 
 // Upper bound of the vertices either profile function writes for a thread of this length.
 inline int MaxProfileVertices(const ThreadGeometry& g) {
@@ -99,69 +101,79 @@ inline int MaxProfileVertices(const ThreadGeometry& g) {
 //   int rho dA    M_r = h [sigma_a (2 d_a + d_b) + sigma_b (d_a + 2 d_b)] / 12
 inline void StripMoments(double za, double zb, double rsa, double rsb, double rha, double rhb,
                          double* area, double* mz, double* mr) {
+  constexpr double kSixth = 1.0 / 6.0, kTwelfth = 1.0 / 12.0;
   const double h = zb - za, da = rsa - rha, db = rsb - rhb;
   const double wa = 2.0 * da + db, wb = da + 2.0 * db;
   *area += 0.5 * h * (da + db);
-  *mz += h * (za * wa + zb * wb) / 6.0;
-  *mr += h * ((rsa + rha) * wa + (rsb + rhb) * wb) / 12.0;
+  *mz += kSixth * h * (za * wa + zb * wb);
+  *mr += kTwelfth * h * ((rsa + rha) * wa + (rsb + rhb) * wb);
 }
 
-namespace detail {
-// r at z on segment i of a polyline (end values exactly at the vertices).
-inline double SegmentValue(const double* r, const double* z, int i, double zq) {
-  if (zq >= z[i + 1]) return r[i + 1];
-  if (zq <= z[i]) return r[i];
-  return r[i] + (r[i + 1] - r[i]) * (zq - z[i]) / (z[i + 1] - z[i]);
-}
-}  // namespace detail
+// A profile as the sweep reads it: n vertices (rho, z), z ascending, segment slopes k.
+struct Polyline {
+  const double* rho;
+  const double* z;
+  const double* k;
+  int n;
+};
 
 template <class Visitor>
-void SweepPenetration(const double* sr, const double* sz, int ns, const double* hr,
-                      const double* hz, int nh, Visitor& vis) {
-  using detail::SegmentValue;
-  if (ns < 2 || nh < 2) return;
-  const double z_lo = std::max(sz[0], hz[0]);
-  const double z_hi = std::min(sz[ns - 1], hz[nh - 1]);
+void SweepPenetration(const Polyline& S, const Polyline& H, Visitor& vis) {
+  if (S.n < 2 || H.n < 2) return;
+  const double z_lo = std::max(S.z[0], H.z[0]);
+  const double z_hi = std::min(S.z[S.n - 1], H.z[H.n - 1]);
   if (!(z_lo < z_hi)) return;
+  // i, j: the segments of S and H that contain the current z (their upper end is above it)
   int i = 0, j = 0;
-  while (i < ns - 2 && sz[i + 1] <= z_lo) ++i;
-  while (j < nh - 2 && hz[j + 1] <= z_lo) ++j;
+  while (i < S.n - 2 && S.z[i + 1] <= z_lo) ++i;
+  while (j < H.n - 2 && H.z[j + 1] <= z_lo) ++j;
   double za = z_lo;
-  double rsa = SegmentValue(sr, sz, i, za), rha = SegmentValue(hr, hz, j, za);
+  double rsa = S.rho[i] + S.k[i] * (za - S.z[i]);
+  double rha = H.rho[j] + H.k[j] * (za - H.z[j]);
+  double da = rsa - rha;
   bool open = false;
-  while (za < z_hi) {
-    const double zb = std::min(std::min(sz[i + 1], hz[j + 1]), z_hi);
-    const double rsb = SegmentValue(sr, sz, i, zb), rhb = SegmentValue(hr, hz, j, zb);
-    const double da = rsa - rha, db = rsb - rhb;
-    if (open && !(da > 0.0)) {
-      vis.EndRegion();
-      open = false;
-    }
-    if (zb > za) {
+  for (;;) {
+    const double zs = S.z[i + 1], zh = H.z[j + 1];
+    double zb = std::min(zs, zh);
+    const bool last = zb >= z_hi;
+    if (last) zb = z_hi;
+    const bool at_s = zb == zs, at_h = zb == zh;
+    const double rsb = at_s ? S.rho[i + 1] : S.rho[i] + S.k[i] * (zb - S.z[i]);
+    const double rhb = at_h ? H.rho[j + 1] : H.rho[j] + H.k[j] * (zb - H.z[j]);
+    const double db = rsb - rhb;
+    if (da > 0.0 || db > 0.0) {
       if (da > 0.0 && db > 0.0) {
         vis.Strip(i, za, zb, rsa, rsb, rha, rhb);
         open = true;
       } else if (da > 0.0) {  // leaves the wall inside the strip
-        const double w = da / (da - db), zc = za + w * (zb - za);
-        const double rc = rsa + w * (rsb - rsa);
+        const double w = da / (da - db), zc = za + w * (zb - za), rc = rsa + w * (rsb - rsa);
         if (zc > za) vis.Strip(i, za, zc, rsa, rc, rha, rc);
         vis.EndRegion();
         open = false;
-      } else if (db > 0.0) {  // enters the wall inside the strip
-        const double w = da / (da - db), zc = za + w * (zb - za);
-        const double rc = rsa + w * (rsb - rsa);
-        if (zb > zc) {
-          vis.Strip(i, zc, zb, rc, rsb, rc, rhb);
-          open = true;
-        }
+      } else {  // enters the wall inside the strip
+        const double w = da / (da - db), zc = za + w * (zb - za), rc = rsa + w * (rsb - rsa);
+        open = zb > zc;
+        if (open) vis.Strip(i, zc, zb, rc, rsb, rc, rhb);
       }
     }
+    if (last) break;
     za = zb;
-    if (za >= z_hi) break;
-    while (i < ns - 2 && sz[i + 1] <= za) ++i;
-    while (j < nh - 2 && hz[j + 1] <= za) ++j;
-    rsa = SegmentValue(sr, sz, i, za);
-    rha = SegmentValue(hr, hz, j, za);
+    rsa = rsb;
+    rha = rhb;
+    // step past the vertex at za; a zero-length (clamped) segment makes the profile jump
+    if (at_s && ++i < S.n - 1 && S.z[i + 1] <= za) {
+      while (i < S.n - 2 && S.z[i + 1] <= za) ++i;
+      rsa = S.rho[i];
+    }
+    if (at_h && ++j < H.n - 1 && H.z[j + 1] <= za) {
+      while (j < H.n - 2 && H.z[j + 1] <= za) ++j;
+      rha = H.rho[j];
+    }
+    da = rsa - rha;
+    if (open && !(da > 0.0)) {  // only after a jump
+      vis.EndRegion();
+      open = false;
+    }
   }
   if (open) vis.EndRegion();
 }
