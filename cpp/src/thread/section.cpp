@@ -31,21 +31,6 @@ inline long CeilDiv(double x, double h) {
   return t + (q > static_cast<double>(t));
 }
 
-void AffineMap(const SectionFrame& f, double kappa, double r, double* rho0, double* rho1,
-               double* z0, double* z1) {
-  const double den = r * f.a_up + kappa * f.a_z;
-  double d0 = 0.0, d1 = 0.0;
-  if (std::abs(den) > 0.1 * r) {
-    d0 = -f.m_t / den;
-    d1 = -f.a_z / den;
-  }
-  const double tb = r * f.b_up + kappa * f.b_z, tc = r * f.c_up + kappa * f.c_z;
-  *rho0 = f.e_t + r * f.b_u + d0 * tb;
-  *rho1 = f.b_z + d1 * tb;
-  *z0 = f.t_z + r * f.c_u + d0 * tc;
-  *z1 = f.c_z + d1 * tc;
-}
-
 // The vertices of a triangle-wave grid u_m = phase + m h (m even: crest) covering [lo, hi],
 // clipped to [0, top]: the first vertex is the grid vertex at or below lo, or the end 0; then
 // the grid vertices m_first + 1 .. m_last strictly inside; the last is the grid vertex
@@ -143,10 +128,27 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
   f.c_u = f.c.x() * ux + f.c.y() * uy;
   f.c_z = f.c.z();
   f.c_up = f.c.x() * upx + f.c.y() * upy;
-  AffineMap(f, kappa, screw.major_radius, &f.crest_rho0, &f.crest_rho1, &f.crest_z0,
-            &f.crest_z1);
-  AffineMap(f, kappa, screw.minor_radius, &f.root_rho0, &f.root_rho1, &f.root_z0, &f.root_z1);
+  f.crest = MakeVertexMap(f, kappa, screw.major_radius);
+  f.root = MakeVertexMap(f, kappa, screw.minor_radius);
   return f;
+}
+
+SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r) {
+  SectionFrame::VertexMap v;
+  const double den = r * f.a_up + kappa * f.a_z;
+  if (std::abs(den) > 0.1 * r) {  // else the screw axis lies in P_phi's normal direction
+    v.d0 = -f.m_t / den;
+    v.d1 = -f.a_z / den;
+  }
+  // rho = e_t + r b_u + u b_z + delta (r b_up + kappa b_z) - (r b_u / 2) delta^2, same for z
+  const double tb = r * f.b_up + kappa * f.b_z, tc = r * f.c_up + kappa * f.c_z;
+  v.rho0 = f.e_t + r * f.b_u + v.d0 * tb;
+  v.rho1 = f.b_z + v.d1 * tb;
+  v.rho2 = -0.5 * r * f.b_u;
+  v.z0 = f.t_z + r * f.c_u + v.d0 * tc;
+  v.z1 = f.c_z + v.d1 * tc;
+  v.z2 = -0.5 * r * f.c_u;
+  return v;
 }
 
 int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
@@ -156,9 +158,10 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
   // crest and the root map, padded by half a pitch.
   double u_lo = 0.0, u_hi = L;
-  if (std::abs(f.crest_z1) > 0.05 && std::abs(f.root_z1) > 0.05) {
-    const double c[4] = {(z_min - f.crest_z0) / f.crest_z1, (z_max - f.crest_z0) / f.crest_z1,
-                         (z_min - f.root_z0) / f.root_z1, (z_max - f.root_z0) / f.root_z1};
+  // (the delta^2 terms are far below the padding)
+  if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
+    const double c[4] = {(z_min - f.crest.z0) / f.crest.z1, (z_max - f.crest.z0) / f.crest.z1,
+                         (z_min - f.root.z0) / f.root.z1, (z_max - f.root.z0) / f.root.z1};
     u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
     u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
     if (!(u_lo < u_hi)) return 0;
@@ -169,18 +172,12 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   const int n = g.count();
   // z ascending: in every sane pose the screw's axis points out of the hole (s_z ~ -h_z), so
   // z falls with u and the vertices are written from the back.
-  const bool backwards = f.crest_z1 < 0.0;
+  const bool backwards = f.crest.z1 < 0.0;
   const int step = backwards ? -1 : 1;
   int k = backwards ? n - 1 : 0;          // vertex index of the next vertex in u order
   int sk = backwards ? n - 2 : 0;         // segment index of the next segment in u order
   auto grid_vertex = [&](long m, double u) {
-    if (m % 2 == 0) {
-      rho[k] = f.crest_rho0 + f.crest_rho1 * u;
-      z[k] = f.crest_z0 + f.crest_z1 * u;
-    } else {
-      rho[k] = f.root_rho0 + f.root_rho1 * u;
-      z[k] = f.root_z0 + f.root_z1 * u;
-    }
+    (m % 2 == 0 ? f.crest : f.root).Apply(u, &rho[k], &z[k]);
   };
   if (g.start_on_grid) {
     grid_vertex(g.m_first, g.u_start);

@@ -36,8 +36,9 @@ def screw_profile(screw, X_hs, phi):
     """The screw's section at ``phi``: (n, 2) vertices (rho, z) with z ascending, and the (n-1,)
     flank slopes dr/du of its segments along the screw's own axis.
 
-    Each vertex of the screw's half-plane that is parallel to the section is moved along the
-    tangent of its helix onto the section's plane, then projected (first order in the tilt).
+    Each vertex of the screw's half-plane that is parallel to the section is turned along its
+    helix onto the section's plane (the angle to first order, the point on the helix to second
+    order), then projected.
     """
     X_hs = np.asarray(X_hs, dtype=float)
     R, t = X_hs[:3, :3], X_hs[:3, 3]
@@ -59,11 +60,14 @@ def screw_profile(screw, X_hs, phi):
 
     points = []
     for r_i, u_i in zip(r, u_ax):
+        # the angle delta along the helix that reaches the plane m . q = 0, to first order
         base = t + R @ (r_i * u + u_i * e_z)
         tangent = R @ (r_i * u_perp + kappa * e_z)
         den = tangent @ m
         delta = -(base @ m) / den if abs(den) > 0.1 * r_i else 0.0
-        q = base + delta * tangent
+        # the helix point at that angle, to second order: cos(delta) ~ 1 - delta^2 / 2
+        p_s = r_i * (1.0 - 0.5 * delta**2) * u + r_i * delta * u_perp + (u_i + kappa * delta) * e_z
+        q = t + R @ p_s
         points.append((q @ e_rho, q[2]))
     prof = np.array(points)
     # flank of each segment: falling from a crest (-s) in the first half period, else rising

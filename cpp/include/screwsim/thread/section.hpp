@@ -11,17 +11,21 @@
 // triangle wave r_hole(z) = f_hole(z - kappa phi), clipped to z in [0, depth].
 //
 // Screw profile (tilted or offset screw): the paper cuts the screw in its own half-plane and
-// ignores the mismatch with P_phi. We do better, to first order, at no extra cost:
+// ignores the mismatch with P_phi. We do better, at almost no extra cost:
 //  1. take the screw's half-plane whose radial direction u (in {s}) is parallel to P_phi
 //     (R u . m = 0, m = e_z x e_rho the normal of P_phi; the sign with R u . e_rho > 0);
 //  2. every profile vertex (r, u_ax) of that half-plane lies on a helix of the thread (crest,
-//     root, or an end point); move it along that helix's tangent by the angle delta that puts
-//     it on the plane of P_phi:  m.(t + R (r u + u_ax e_z) + delta R (r u_perp + kappa e_z)) = 0;
+//     root, or an end point); turn it along that helix by the angle delta that brings it onto
+//     the plane of P_phi, to first order:
+//        m.(t + R (r u + u_ax e_z)) + delta m.R (r u_perp + kappa e_z) = 0,
+//     and place it on the helix to second order in delta:
+//        q = t + R (r (1 - delta^2 / 2) u + r delta u_perp + (u_ax + kappa delta) e_z);
 //  3. project onto P_phi: rho = e_rho . q, z = e_z . q.
-// The vertices then lie on the true helices up to O(r delta^2) (delta ~ lateral offset / r +
-// tilt * axial distance / r), instead of O(delta p / 2 pi) axially for the plain projection.
-// Flanks are straight chords between the vertices. For a fixed r the map u_ax -> (rho, z) is
-// affine, so the crest and root vertices cost four multiply-adds each.
+// delta ~ (lateral offset + tilt x axial distance) / r. The vertices lie on the true helices
+// and on P_phi up to O(r delta^3) (0.4 um at delta = 0.075, i.e. a 0.3 mm offset at r = 4 mm),
+// where the paper's plain projection is off by kappa delta axially (12 um there). Flanks are
+// straight chords between the vertices. For a fixed r, delta is affine in u_ax and the map
+// u_ax -> (rho, z) is quadratic, so crest and root vertices cost a few multiply-adds each.
 //
 // The sweep walks the merged vertex lists once (linear time): between two consecutive
 // breakpoints both profiles are straight, so d(z) = r_screw - r_hole is linear and changes
@@ -44,13 +48,21 @@ struct SectionFrame {
   // Crest phase of the screw's matching half-plane: crests at u_ax = screw_phase + n p.
   double screw_phase = 0.0;
   // For the screw vertex (r, u_ax):  delta = -(m_t + u_ax a_z) / (r a_up + kappa a_z),
-  //   rho = e_t + r b_u + u_ax b_z + delta (r b_up + kappa b_z),
-  //   z   = t_z + r c_u + u_ax c_z + delta (r c_up + kappa c_z).
+  //   rho = e_t + r (1 - delta^2/2) b_u + r delta b_up + (u_ax + kappa delta) b_z,
+  //   z   = t_z + r (1 - delta^2/2) c_u + r delta c_up + (u_ax + kappa delta) c_z.
   double m_t = 0, a_z = 0, a_up = 0, e_t = 0, b_u = 0, b_z = 0, b_up = 0, t_z = 0, c_u = 0,
          c_z = 0, c_up = 0;
-  // Affine maps rho = rho0 + rho1 u_ax, z = z0 + z1 u_ax for r = c1 (crest) and r = c2 (root).
-  double crest_rho0 = 0, crest_rho1 = 0, crest_z0 = 0, crest_z1 = 0;
-  double root_rho0 = 0, root_rho1 = 0, root_z0 = 0, root_z1 = 0;
+  // The same for r = c1 (crest) and r = c2 (root):  delta = d0 + d1 u_ax,
+  //   rho = rho0 + rho1 u_ax + rho2 delta^2,  z = z0 + z1 u_ax + z2 delta^2.
+  struct VertexMap {
+    double d0 = 0, d1 = 0, rho0 = 0, rho1 = 0, rho2 = 0, z0 = 0, z1 = 0, z2 = 0;
+    void Apply(double u, double* rho, double* z) const {
+      const double d = d0 + d1 * u, d2 = d * d;
+      *rho = rho0 + rho1 * u + rho2 * d2;
+      *z = z0 + z1 * u + z2 * d2;
+    }
+  };
+  VertexMap crest, root;
   // {s}-coordinates of a point of P_phi:  q_s = rho b + z c + o  (b = R^T e_rho, c = R^T h_z,
   // o = -R^T t).
   Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ(), o = Vector3::Zero();
@@ -60,13 +72,13 @@ struct SectionFrame {
 SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
                               double sin_phi);
 
+// The map of the screw's section vertices of radius r (see SectionFrame).
+SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r);
+
 // The screw's section vertex for a point (r, u_ax) of its matching half-plane.
 inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_ax, double* rho,
                         double* z) {
-  const double den = r * f.a_up + kappa * f.a_z;
-  const double delta = std::abs(den) > 0.1 * r ? -(f.m_t + u_ax * f.a_z) / den : 0.0;
-  *rho = f.e_t + r * f.b_u + u_ax * f.b_z + delta * (r * f.b_up + kappa * f.b_z);
-  *z = f.t_z + r * f.c_u + u_ax * f.c_z + delta * (r * f.c_up + kappa * f.c_z);
+  MakeVertexMap(f, kappa, r).Apply(u_ax, rho, z);
 }
 
 // Writes the screw's section polyline with z ascending: vertices rho[i], z[i]; per segment i
