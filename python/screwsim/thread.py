@@ -82,8 +82,10 @@ class ThreadGeometry:
             object.__setattr__(self, f, v.positive(f, getattr(self, f)))
         c2 = v.real("minor_radius", self.minor_radius)
         if not 0.0 < c2 < self.major_radius:
-            raise ValueError(f"minor_radius must be in (0, major_radius={self.major_radius}), "
-                             f"got {self.minor_radius!r}")
+            raise ValueError(
+                f"minor_radius must be in (0, major_radius={self.major_radius}), "
+                f"got {self.minor_radius!r}"
+            )
         object.__setattr__(self, "minor_radius", c2)
         if not isinstance(self.name, str):
             raise TypeError(f"name must be a string, got {type(self.name).__name__}")
@@ -91,8 +93,9 @@ class ThreadGeometry:
     @classmethod
     def paper(cls, *, length: float | None = None) -> ThreadGeometry:
         """The paper's screw: p = 1.30 mm, c1 = 5.0 mm, c2 = 3.8 mm (SPEC "Decisions")."""
-        return cls.from_spec(ScrewSpec.paper() if length is None
-                             else ScrewSpec.paper().replace(length=length))
+        return cls.from_spec(
+            ScrewSpec.paper() if length is None else ScrewSpec.paper().replace(length=length)
+        )
 
     @classmethod
     def iso_metric(cls, size: str, *, length: float | None = None) -> ThreadGeometry:
@@ -107,20 +110,30 @@ class ThreadGeometry:
         """The thread of a :class:`~screwsim.ScrewSpec` (its shank is threaded over its length)."""
         if not isinstance(spec, ScrewSpec):
             raise TypeError(f"spec must be a ScrewSpec, got {type(spec).__name__}")
-        return cls(pitch=spec.pitch, major_radius=spec.major_radius,
-                   minor_radius=spec.minor_radius, length=spec.length, name=spec.name)
+        return cls(
+            pitch=spec.pitch,
+            major_radius=spec.major_radius,
+            minor_radius=spec.minor_radius,
+            length=spec.length,
+            name=spec.name,
+        )
 
-    def tapped_hole(self, *, scale: float = DEFAULT_HOLE_SCALE,
-                    depth: float | None = None) -> ThreadGeometry:
+    def tapped_hole(
+        self, *, scale: float = DEFAULT_HOLE_SCALE, depth: float | None = None
+    ) -> ThreadGeometry:
         """The hole tapped for this thread: radii times ``scale`` (> 1), same pitch.
 
         ``depth`` (m) is the hole's threaded depth, by default this thread's length.
         """
         scale = v.real("scale", scale, low=1.0, low_open=True)
         depth = self.length if depth is None else v.positive("depth", depth)
-        return ThreadGeometry(pitch=self.pitch, major_radius=scale * self.major_radius,
-                              minor_radius=scale * self.minor_radius, length=depth,
-                              name=f"{self.name} hole")
+        return ThreadGeometry(
+            pitch=self.pitch,
+            major_radius=scale * self.major_radius,
+            minor_radius=scale * self.minor_radius,
+            length=depth,
+            name=f"{self.name} hole",
+        )
 
     def replace(self, **changes) -> ThreadGeometry:
         """A copy with some fields changed (validated again)."""
@@ -147,8 +160,12 @@ class ThreadGeometry:
         return self.length / self.pitch
 
     def _core(self):
-        return _core.ThreadGeometry(pitch=self.pitch, major_radius=self.major_radius,
-                                    minor_radius=self.minor_radius, length=self.length)
+        return _core.ThreadGeometry(
+            pitch=self.pitch,
+            major_radius=self.major_radius,
+            minor_radius=self.minor_radius,
+            length=self.length,
+        )
 
 
 @dataclass(frozen=True)
@@ -240,15 +257,23 @@ class ThreadModel:
             force is -mu N v_t / sqrt(|v_t|^2 + slip_velocity^2).
     """
 
-    def __init__(self, screw: ThreadGeometry | ScrewSpec, hole: ThreadGeometry | None = None, *,
-                 stiffness: float = DEFAULT_STIFFNESS, friction: float = DEFAULT_FRICTION,
-                 sections: int = DEFAULT_SECTIONS, hole_depth: float | None = None,
-                 slip_velocity: float = DEFAULT_SLIP_VELOCITY):
+    def __init__(
+        self,
+        screw: ThreadGeometry | ScrewSpec,
+        hole: ThreadGeometry | None = None,
+        *,
+        stiffness: float = DEFAULT_STIFFNESS,
+        friction: float = DEFAULT_FRICTION,
+        sections: int = DEFAULT_SECTIONS,
+        hole_depth: float | None = None,
+        slip_velocity: float = DEFAULT_SLIP_VELOCITY,
+    ):
         if isinstance(screw, ScrewSpec):
             screw = ThreadGeometry.from_spec(screw)
         if not isinstance(screw, ThreadGeometry):
-            raise TypeError(f"screw must be a ThreadGeometry or ScrewSpec, got "
-                            f"{type(screw).__name__}")
+            raise TypeError(
+                f"screw must be a ThreadGeometry or ScrewSpec, got {type(screw).__name__}"
+            )
         if hole_depth is not None:
             hole_depth = v.positive("hole_depth", hole_depth)
         if hole is None:
@@ -260,11 +285,13 @@ class ThreadModel:
         self._screw = screw
         self._hole = hole
         self._impl = _core.ThreadModel(
-            screw=screw._core(), hole=hole._core(),
+            screw=screw._core(),
+            hole=hole._core(),
             stiffness=v.positive("stiffness", stiffness),
             friction=v.real("friction", friction, low=0.0, high=10.0),
             slip_velocity=v.positive("slip_velocity", slip_velocity),
-            sections=v.integer("sections", sections, low=1, high=100000))
+            sections=v.integer("sections", sections, low=1, high=100000),
+        )
 
     # -- parameters ---------------------------------------------------------------------
     @property
@@ -308,9 +335,11 @@ class ThreadModel:
         return self._impl.axial_free_play
 
     def __repr__(self) -> str:
-        return (f"ThreadModel(screw={self._screw!r}, hole={self._hole!r}, "
-                f"stiffness={self.stiffness!r}, friction={self.friction!r}, "
-                f"sections={self.sections!r}, slip_velocity={self.slip_velocity!r})")
+        return (
+            f"ThreadModel(screw={self._screw!r}, hole={self._hole!r}, "
+            f"stiffness={self.stiffness!r}, friction={self.friction!r}, "
+            f"sections={self.sections!r}, slip_velocity={self.slip_velocity!r})"
+        )
 
     # -- poses ---------------------------------------------------------------------------
     def centred_pose(self, turns: float, *, axial_offset: float = 0.0) -> np.ndarray:
@@ -344,11 +373,15 @@ class ThreadModel:
         """
         phi = v.real("phi", phi)
         d = self._impl.section(phi, X_hs)
-        return ThreadSection(phi=d["phi"], screw_profile=d["screw_profile"],
-                             hole_profile=d["hole_profile"], regions=list(d["regions"]),
-                             region_areas=d["region_areas"],
-                             region_centroids=d["region_centroids"],
-                             overlap_area=d["overlap_area"])
+        return ThreadSection(
+            phi=d["phi"],
+            screw_profile=d["screw_profile"],
+            hole_profile=d["hole_profile"],
+            regions=list(d["regions"]),
+            region_areas=d["region_areas"],
+            region_centroids=d["region_centroids"],
+            overlap_area=d["overlap_area"],
+        )
 
     def wrench(self, X_hs, V_hs=None) -> np.ndarray:
         """The wrench (6,) of the hole on the screw.
@@ -373,8 +406,9 @@ class ThreadModel:
         return self._impl.wrench_batch(X_hs, V_hs)
 
     # -- studies -------------------------------------------------------------------------
-    def axial_stiffness(self, loads, *, turns: float | None = None,
-                        direction: int = 1) -> AxialStiffness:
+    def axial_stiffness(
+        self, loads, *, turns: float | None = None, direction: int = 1
+    ) -> AxialStiffness:
         """Axial load-deflection of a concentric, non-rotating screw.
 
         The screw is pushed along ``direction`` * h_z (+1 into the hole, -1 out of it) from
@@ -424,5 +458,11 @@ class ThreadModel:
         tangent = np.array([(force(x + h) - force(x - h)) / (2 * h) for x in disp])
         secant = loads / (disp - play)
         engaged = (min(turns * p, self.hole_depth) - max(turns * p - self._screw.length, 0.0)) / p
-        return AxialStiffness(load=loads, displacement=disp, tangent=tangent, secant=secant,
-                              free_play=play, engaged_turns=engaged)
+        return AxialStiffness(
+            load=loads,
+            displacement=disp,
+            tangent=tangent,
+            secant=secant,
+            free_play=play,
+            engaged_turns=engaged,
+        )

@@ -11,6 +11,7 @@ All lengths in m, angles in rad; a thread is any object with ``pitch``, ``major_
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -120,7 +121,7 @@ def penetration(screw_prof, slopes, hole_prof):
         return np.interp(z, hz, hr)
 
     regions, current = [], None
-    for za, zb in zip(zs[:-1], zs[1:]):
+    for za, zb in itertools.pairwise(zs):
         seg = int(np.searchsorted(sz, 0.5 * (za + zb), side="right")) - 1
         seg = min(max(seg, 0), len(slopes) - 1)
         da, db = r_screw(za) - r_hole(za), r_screw(zb) - r_hole(zb)
@@ -169,8 +170,15 @@ def penetration(screw_prof, slopes, hole_prof):
         centroid = np.array([mr, sum(p["mz"] for p in reg["pieces"])]) / area
         seg = int(np.searchsorted(sz, centroid[1], side="left")) - 1
         seg = min(max(seg, 0), len(slopes) - 1)
-        out.append({"polygon": np.vstack([top, bottom]), "area": area, "centroid": centroid,
-                    "mr": mr, "slope": slopes[seg]})
+        out.append(
+            {
+                "polygon": np.vstack([top, bottom]),
+                "area": area,
+                "centroid": centroid,
+                "mr": mr,
+                "slope": slopes[seg],
+            }
+        )
     return out
 
 
@@ -222,7 +230,7 @@ def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, 
             e_th = np.array([-y / r, x / r, 0.0])
             n_s = e_r + g * kappa / r * e_th - g * np.array([0.0, 0.0, 1.0])
             n = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
-            N = stiffness * reg["mr"] * dphi     # k * volume
+            N = stiffness * reg["mr"] * dphi  # k * volume
             vel = v + np.cross(w, q - t)
             v_t = vel - (vel @ n) * n
             f_n = -N * n
@@ -234,6 +242,11 @@ def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, 
             normal_sum += N
             friction_sum += float(np.linalg.norm(f_t))
             volume += reg["mr"] * dphi
-    details = {"normal_sum": normal_sum, "friction_sum": friction_sum, "overlap_volume": volume,
-               "normal_force": normal_force, "friction_force": friction_force}
+    details = {
+        "normal_sum": normal_sum,
+        "friction_sum": friction_sum,
+        "overlap_volume": volume,
+        "normal_force": normal_force,
+        "friction_force": friction_force,
+    }
     return np.concatenate([force, torque]), details

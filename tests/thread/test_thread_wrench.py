@@ -1,0 +1,331 @@
+"""The wrench of the hole on the screw: against the NumPy reference and classical screw mechanics."""
+
+import math
+
+import numpy as np
+import pytest
+from screwsim import ThreadGeometry, ThreadModel
+from screwsim.reference import thread_numpy as ref
+from thread_poses import random_pose, random_twist, screw_motion_twist, tilted
+
+PAPER = ThreadGeometry.paper()
+
+
+@pytest.fixture(scope="module")
+def model():
+    return ThreadModel(PAPER)
+
+
+def _loaded_pose(model, turns, push):
+    """Concentric screw pushed ``push`` (m) beyond the free play, into the hole if > 0."""
+    play = model.axial_free_play
+    return model.centred_pose(turns, axial_offset=math.copysign(play + abs(push), push))
+
+
+# -- the reference ------------------------------------------------------------------------
+
+
+def test_wrench_equals_the_numpy_reference():
+    model = ThreadModel(PAPER, friction=0.2)
+    rng = np.random.default_rng(2024)
+    compared = 0
+    for _ in range(40):
+        X = random_pose(model, rng, max_offset=3e-4, max_tilt=0.02, turns=(1, 15))
+        V = random_twist(rng)
+        d = model.wrench_details(X, V)
+        w_ref, det = ref.wrench(
+            model.screw,
+            model.hole,
+            X,
+            V,
+            stiffness=model.stiffness,
+            friction=model.friction,
+            slip_velocity=model.slip_velocity,
+            sections=model.sections,
+        )
+        f_scale = max(np.linalg.norm(w_ref[:3]), 1e-30)
+        t_scale = max(np.linalg.norm(w_ref[3:]), 1e-30)
+        assert np.abs(d.wrench[:3] - w_ref[:3]).max() <= 1e-9 * f_scale
+        assert np.abs(d.wrench[3:] - w_ref[3:]).max() <= 1e-9 * t_scale
+        assert d.normal_sum == pytest.approx(det["normal_sum"], rel=1e-9, abs=1e-300)
+        assert d.friction_sum == pytest.approx(det["friction_sum"], rel=1e-9, abs=1e-300)
+        assert d.overlap_volume == pytest.approx(det["overlap_volume"], rel=1e-9, abs=1e-300)
+        assert np.abs(d.normal_force - det["normal_force"]).max() <= 1e-9 * f_scale
+        assert np.abs(d.friction_force - det["friction_force"]).max() <= 1e-9 * max(
+            det["friction_sum"], 1e-30
+        )
+        compared += f_scale > 1e-3
+    assert compared > 20
+
+
+def test_batch_equals_single_calls_bit_for_bit(model):
+    rng = np.random.default_rng(1)
+    X = np.array([random_pose(model, rng) for _ in range(25)])
+    V = np.array([random_twist(rng) for _ in range(25)])
+    batch = model.wrench_batch(X, V)
+    assert batch.shape == (25, 6)
+    for i in range(25):
+        assert np.array_equal(batch[i], model.wrench(X[i], V[i]))
+    assert np.array_equal(model.wrench_batch(X), model.wrench_batch(X, np.zeros((25, 6))))
+
+
+def test_a_screw_at_rest_feels_no_friction(model):
+    X = _loaded_pose(model, 12.3, 40e-6)
+    d = model.wrench_details(X)
+    assert d.friction_sum == 0.0 and np.array_equal(d.friction_force, np.zeros(3))
+    assert np.array_equal(model.wrench(X), model.wrench(X, np.zeros(6)))
+
+
+# -- by-products ----------------------------------------------------------------------------
+
+
+def test_normal_load_is_stiffness_times_overlap_volume_and_scales_with_it():
+    rng = np.random.default_rng(4)
+    a = ThreadModel(PAPER, stiffness=3e8, friction=0.1)
+    b = ThreadModel(PAPER, stiffness=6e8, friction=0.1)
+    for _ in range(10):
+        X = random_pose(a, rng, turns=(5, 14))
+        V = random_twist(rng)
+        da, db = a.wrench_details(X, V), b.wrench_details(X, V)
+        assert da.normal_sum == pytest.approx(3e8 * da.overlap_volume, rel=1e-12)
+        assert db.wrench == pytest.approx(2 * da.wrench, rel=1e-12, abs=1e-15)
+        if da.pieces:
+            assert a.hole.minor_radius * 0.9 < da.contact_radius < a.screw.major_radius * 1.02
+
+
+def test_fast_sliding_friction_is_coulomb_and_slow_sliding_is_viscous():
+    m = ThreadModel(PAPER, friction=0.2, slip_velocity=1e-4)
+    X = _loaded_pose(m, 12.3, 40e-6)
+    fast = m.wrench_details(X, screw_motion_twist(PAPER, 2.0))  # ~9 mm/s at the flank
+    assert fast.friction_sum == pytest.approx(0.2 * fast.normal_sum, rel=1e-3)
+    slow1 = m.wrench_details(X, screw_motion_twist(PAPER, 1e-4))  # ~0.5 um/s
+    slow2 = m.wrench_details(X, screw_motion_twist(PAPER, 2e-4))
+    assert slow1.friction_sum < 0.01 * 0.2 * slow1.normal_sum
+    assert slow2.friction_sum == pytest.approx(2 * slow1.friction_sum, rel=1e-3)
+
+
+def test_friction_dissipates_along_the_screw_motion():
+    """Normal forces do no work on the screw motion (the flanks are helicoids of lead p), so
+    the thread's power on a turning, advancing concentric screw is the friction's: negative,
+    about -(friction force) x (sliding speed at the contact radius)."""
+    rng = np.random.default_rng(8)
+    lossless = ThreadModel(PAPER, friction=0.0)
+    m = ThreadModel(PAPER, friction=0.15)
+    for _ in range(10):
+        X = _loaded_pose(m, rng.uniform(8, 14), rng.choice([-1, 1]) * rng.uniform(5e-6, 50e-6))
+        omega = rng.choice([-1, 1]) * rng.uniform(0.5, 3.0)
+        V = screw_motion_twist(PAPER, omega)
+        w0 = lossless.wrench(X, V)
+        assert abs(w0 @ V) < 1e-12 * np.linalg.norm(w0[:3]) * abs(omega) * PAPER.major_radius
+        d = m.wrench_details(X, V)
+        speed = abs(omega) * math.hypot(d.contact_radius, PAPER.lead_per_radian)
+        assert d.wrench @ V == pytest.approx(-d.friction_sum * speed, rel=0.01)
+
+
+# -- concentric screw: free play and axial stiffness ---------------------------------------
+
+
+def test_axial_free_play_is_the_smallest_flank_gap():
+    m = ThreadModel(PAPER)
+    h = m.hole
+    s, sh = PAPER.flank_slope, h.flank_slope
+    gap = min(
+        (h.major_radius - r) / sh - (PAPER.major_radius - r) / s
+        for r in (h.minor_radius, PAPER.major_radius)
+    )
+    assert m.axial_free_play == pytest.approx(gap, rel=1e-12)
+    assert m.axial_free_play == pytest.approx(0.65e-3 * (1 - (5.0 - 4.066) / 1.2), rel=1e-9)
+
+
+@pytest.mark.parametrize("turns", [3.0, 9.4, 13.08, 15.0])
+def test_concentric_screw_has_a_free_play_band_with_zero_wrench(model, turns):
+    play = model.axial_free_play
+    for k in np.linspace(-0.999, 0.999, 9):
+        X = model.centred_pose(turns, axial_offset=k * play)
+        assert np.array_equal(model.wrench(X, screw_motion_twist(PAPER, 1.0)), np.zeros(6))
+    for sign in (-1, 1):
+        assert model.wrench(model.centred_pose(turns, axial_offset=sign * 1.001 * play))[2] != 0
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_outside_the_free_play_the_axial_force_restores_and_grows_with_the_push(model, direction):
+    pushes = np.linspace(1e-6, 80e-6, 30)
+    fz = np.array([model.wrench(_loaded_pose(model, 13.08, direction * e))[2] for e in pushes])
+    assert np.all(-direction * fz > 0)  # pushed into the hole (+h_z) it is pushed back out
+    assert np.all(np.diff(-direction * fz) > 0)
+
+
+def test_axial_stiffness_reports_tangent_and_secant_at_the_loads(model):
+    st = model.axial_stiffness([1.0, 5.0, 10.0], turns=13.08)
+    play = model.axial_free_play
+    for load, x, kt, ks in zip(st.load, st.displacement, st.tangent, st.secant):
+        f = lambda e: -model.wrench(model.centred_pose(13.08, axial_offset=e))[2]
+        assert f(x) == pytest.approx(load, rel=1e-6)
+        assert kt == pytest.approx((f(x + 1e-7) - f(x - 1e-7)) / 2e-7, rel=1e-2)
+        assert ks == pytest.approx(load / (x - play), rel=1e-12)
+    assert st.free_play == play
+    assert st.engaged_turns == pytest.approx(13.08)
+
+
+def test_default_stiffness_holds_5_newton_stiffly_without_sinking(model):
+    """Decision (THREAD_MODEL.md): tangent axial stiffness ~2e5 N/m at 5 N for the paper screw
+    premounted in the scene (17 mm, 13.1 turns engaged); 5 N sinks it < 5 % of a pitch beyond
+    the free play."""
+    st = model.axial_stiffness([5.0], turns=17e-3 / PAPER.pitch)
+    assert 1.8e5 < st.tangent[0] < 2.2e5
+    assert st.displacement[0] - st.free_play < 0.05 * PAPER.pitch
+
+
+# -- lateral offset and tilt ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("angle", [0.0, 1.0, 2.5, 4.0])
+def test_lateral_offset_gives_a_restoring_lateral_force_that_grows(model, angle):
+    """Beyond the lateral free play (~0.27 mm) the hole pushes the screw back. Near the onset
+    the contact arc is narrower than the section spacing (18 deg at the default 20 sections), so
+    the direction leans towards the nearest section; with fine sections it is exact."""
+    d = np.array([math.cos(angle), math.sin(angle), 0.0])
+    fine = ThreadModel(PAPER, sections=400)
+    previous = 0.0
+    for offset in (0.29e-3, 0.30e-3, 0.32e-3, 0.34e-3):
+        X = model.centred_pose(12.3)
+        X[:3, 3] += offset * d
+        f = model.wrench(X)[:3]
+        assert f @ d < -0.5 * np.linalg.norm(f)
+        assert -(f @ d) > previous
+        previous = -(f @ d)
+        f = fine.wrench(X)[:3]
+        assert f @ d < -0.99 * np.linalg.norm(f)
+
+
+@pytest.mark.parametrize("angle", [0.0, 2.0, 4.5])
+def test_tilt_gives_a_restoring_moment_that_grows(model, angle):
+    axis = np.array([math.cos(angle), math.sin(angle), 0.0])
+    turns = 12.3
+    pivot = [0.0, 0.0, 0.5 * turns * PAPER.pitch]  # middle of the engagement
+    moments = []
+    for tilt in (0.024, 0.027, 0.030):
+        X = tilted(model.centred_pose(turns), axis, tilt, pivot)
+        w = model.wrench(X)
+        tau = w[3:] + np.cross(X[:3, 3] - pivot, w[:3])  # about the pivot
+        assert tau @ axis < -0.9 * np.linalg.norm(tau)
+        moments.append(-(tau @ axis))
+    assert moments[0] > 0 and moments[0] < moments[1] < moments[2]
+
+
+@pytest.mark.parametrize("turns", [10.0, 12.0, 13.0])
+def test_a_helix_under_axial_load_has_a_small_tilting_moment(turns):
+    """Physics, not error: the radial force components act at heights that rise with the helix
+    angle, so an axially loaded helix of whole turns has a lateral moment about the middle of
+    the engagement of about F tan(alpha) p / 2 pi (measured 0.85-0.90 of it, the ends being
+    partial), i.e. ~0.3 % of F c1 for the paper screw, and a lateral force ~0.5 % of F."""
+    m = ThreadModel(PAPER, friction=0.0)
+    X = _loaded_pose(m, turns, 40e-6)
+    w = m.wrench(X)
+    centre = np.array([0.0, 0.0, 0.5 * X[2, 3]])
+    tau = w[3:] + np.cross(X[:3, 3] - centre, w[:3])
+    estimate = abs(w[2]) * math.tan(PAPER.flank_angle) * PAPER.lead_per_radian
+    assert 0.8 * estimate < np.hypot(tau[0], tau[1]) < 1.0 * estimate
+    assert np.hypot(w[0], w[1]) < 0.01 * abs(w[2])
+
+
+# -- lead: frictionless torque and torque-tension -------------------------------------------
+
+
+def test_frictionless_wrench_is_reciprocal_to_the_screw_motion_exactly():
+    """tau . s_z + (p / 2 pi) f . s_z = 0 about the screw's axis for every pose."""
+    m = ThreadModel(PAPER, friction=0.0)
+    rng = np.random.default_rng(6)
+    for _ in range(30):
+        X = random_pose(m, rng, turns=(2, 15))
+        w = m.wrench(X, random_twist(rng))
+        s_z = X[:3, 2]
+        scale = np.linalg.norm(w[:3]) * PAPER.lead_per_radian + 1e-300
+        assert abs(w[3:] @ s_z + PAPER.lead_per_radian * (w[:3] @ s_z)) < 1e-12 * scale
+
+
+def test_frictionless_axial_torque_is_axial_force_times_lead():
+    """|tau_z| = |f_z| p / 2 pi in {h} for a loaded screw with small offsets and tilts (exact
+    about the screw's own axis, see above; in {h} the tilt mixes in the lateral components)."""
+    m = ThreadModel(PAPER, friction=0.0)
+    rng = np.random.default_rng(12)
+    for _ in range(30):
+        X = _loaded_pose(m, rng.uniform(4, 15), rng.choice([-1, 1]) * rng.uniform(5e-6, 60e-6))
+        X[:2, 3] += rng.uniform(-3e-5, 3e-5, 2)
+        X = tilted(X, [*rng.normal(size=2), 0.0], rng.uniform(0, 2e-4), [0, 0, 0.5 * X[2, 3]])
+        w = m.wrench(X, screw_motion_twist(PAPER, rng.uniform(-2, 2)))
+        assert abs(w[5]) == pytest.approx(abs(w[2]) * PAPER.lead_per_radian, rel=5e-3)
+
+
+@pytest.mark.parametrize("mu", [0.05, 0.1, 0.15, 0.3, 0.5])
+@pytest.mark.parametrize("tensioned", [True, False])
+@pytest.mark.parametrize("omega", [1.0, -1.0])
+def test_turning_torque_follows_the_power_screw_relation(mu, tensioned, omega):
+    """T = F r_m (l +- pi mu d_m sec a) / (pi d_m -+ mu l sec a) with r_m = d_m / 2 the model's
+    normal-force-weighted contact radius and a its flank angle, tan a = p / (2 (c1 - c2)).
+    Upper signs ('raising'; tightening a tensioned screw) when the thread's axial force on
+    the screw points along its advance, lower signs otherwise (loosening it)."""
+    m = ThreadModel(PAPER, friction=mu)
+    # tensioned: the thread pulls the screw into the hole (as a seated, clamped screw)
+    X = _loaded_pose(m, 12.3, -40e-6 if tensioned else 40e-6)
+    V = screw_motion_twist(PAPER, omega)
+    d = m.wrench_details(X, V)
+    f_z, torque = d.wrench[2], -d.wrench[5]  # the driver balances the thread's torque
+    W, r, lead = abs(f_z), d.contact_radius, PAPER.pitch
+    sec = 1.0 / math.cos(PAPER.flank_angle)
+    dm = 2 * r
+    if f_z * V[2] > 0:  # raising
+        expected = W * r * (lead + math.pi * mu * dm * sec) / (math.pi * dm - mu * lead * sec)
+    else:
+        expected = W * r * (lead - math.pi * mu * dm * sec) / (math.pi * dm + mu * lead * sec)
+        expected = -expected
+    assert torque == pytest.approx(math.copysign(expected, omega), rel=0.01)
+
+
+# -- discretization -------------------------------------------------------------------------
+
+
+def test_default_sections_are_within_one_percent_of_the_converged_wrench():
+    rng = np.random.default_rng(77)
+    m, fine = ThreadModel(PAPER), ThreadModel(PAPER, sections=2000)
+    play = m.axial_free_play
+    poses = []
+    for _ in range(3):
+        poses.append(
+            _loaded_pose(m, rng.uniform(8, 15), rng.choice([-1, 1]) * rng.uniform(5e-6, 60e-6))
+        )
+        X = m.centred_pose(rng.uniform(8, 15), axial_offset=rng.uniform(-play, play))
+        d = rng.normal(size=2)
+        X[:2, 3] += rng.uniform(0.28e-3, 0.31e-3) * d / np.linalg.norm(d)
+        poses.append(X)
+    for X in poses:
+        V = screw_motion_twist(PAPER, rng.uniform(-2, 2))
+        w, w_inf = m.wrench(X, V), fine.wrench(X, V)
+        f_floor, t_floor = 1.0, 1.0 * PAPER.major_radius  # 1 N and 1 N at the crest radius
+        assert np.linalg.norm(w[:3] - w_inf[:3]) < 0.01 * max(np.linalg.norm(w_inf[:3]), f_floor)
+        assert np.linalg.norm(w[3:] - w_inf[3:]) < 0.01 * max(np.linalg.norm(w_inf[3:]), t_floor)
+
+
+def test_wrench_varies_smoothly_along_a_screwing_path(model):
+    """No jumps: along a path that turns and pushes the screw, consecutive wrenches differ by
+    no more than a few times the typical step."""
+    n = 400
+    ts = np.linspace(0.0, 1.0, n)
+    W = np.array(
+        [
+            model.wrench(
+                _loaded_pose(model, 12.0 + 0.5 * t, 5e-6 + 50e-6 * t),
+                screw_motion_twist(PAPER, 1.0),
+            )
+            for t in ts
+        ]
+    )
+    steps = np.linalg.norm(np.diff(W[:, :3], axis=0), axis=1)
+    assert steps.max() < 4 * np.median(steps)
+
+
+def test_no_wrench_when_the_screw_is_out_of_the_hole(model):
+    assert np.array_equal(model.wrench(model.centred_pose(-0.3)), np.zeros(6))
+    X = model.centred_pose(5.0)
+    X[0, 3] = 0.05  # 5 cm to the side, inside the substrate: not a thread contact
+    assert np.all(np.isfinite(model.wrench(X)))
