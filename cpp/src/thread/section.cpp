@@ -68,13 +68,14 @@ bool MakeGridRange(double phase, double h, double lo, double hi, double top, Gri
 
 // Makes z non-decreasing and writes the segment slopes drho/dz (0 for zero-length segments).
 void FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
-  double z_prev = z[0];
-  for (int i = 1; i < n; ++i) z_prev = z[i] = std::max(z[i], z_prev);
-  // independent iterations (vectorizable): no division by a zero length is ever made
+  bool sorted = true;
+  for (int i = 0; i + 1 < n; ++i) sorted &= z[i + 1] >= z[i];
+  if (!sorted) {  // only past ~30 deg of tilt
+    for (int i = 1; i < n; ++i) z[i] = std::max(z[i], z[i - 1]);
+  }
   for (int i = 0; i + 1 < n; ++i) {
     const double dz = z[i + 1] - z[i];
-    const double q = (rho[i + 1] - rho[i]) / (dz > 0.0 ? dz : 1.0);
-    drho_dz[i] = dz > 0.0 ? q : 0.0;
+    drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
   }
   drho_dz[n - 1] = 0.0;
 }
@@ -160,8 +161,9 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   double u_lo = 0.0, u_hi = L;
   // (the delta^2 terms are far below the padding)
   if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
-    const double c[4] = {(z_min - f.crest.z0) / f.crest.z1, (z_max - f.crest.z0) / f.crest.z1,
-                         (z_min - f.root.z0) / f.root.z1, (z_max - f.root.z0) / f.root.z1};
+    const double ic = 1.0 / f.crest.z1, ir = 1.0 / f.root.z1;
+    const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
+                         (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
     u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
     u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
     if (!(u_lo < u_hi)) return 0;

@@ -1,0 +1,223 @@
+"""Benchmark of the thread-interaction model (prints, never asserts).
+
+    python benchmarks/bench_thread.py            # everything, ~1 min
+    python benchmarks/bench_thread.py --quick    # fewer repeats
+
+Reports:
+  1. wrench time at the default sections for 2, 8, 32, 128 engaged threads, and per thread;
+  2. against the NumPy reference (ratio) and one bare mujoco.mj_step of the scene;
+  3. default sections against the converged wrench (convergence study);
+  4. the effective axial stiffness of the default k and the explicit-integration margin.
+Times are the best of several repeats of a C++ batch (GIL released), per wrench.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import time
+
+import mujoco
+import numpy as np
+
+import screwsim
+from screwsim import ThreadGeometry, ThreadModel
+from screwsim.reference import thread_numpy as ref
+
+
+def best_time(fn, repeats: int, inner: int) -> float:
+    """Best wall time of ``fn`` over ``repeats`` runs of ``inner`` calls, per call (s)."""
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / inner)
+    return best
+
+
+def loaded(model: ThreadModel, turns: float, push: float = 30e-6) -> np.ndarray:
+    """A concentric screw ``turns`` deep, pushed ``push`` beyond the free play into the hole."""
+    return model.centred_pose(turns, axial_offset=model.axial_free_play + push)
+
+
+def turning(geo: ThreadGeometry, omega: float = 1.0) -> np.ndarray:
+    return np.array([0.0, 0.0, omega * geo.lead_per_radian, 0.0, 0.0, omega])
+
+
+def wrench_time(model: ThreadModel, X, V, repeats: int, batch: int = 200) -> float:
+    Xs, Vs = np.repeat(X[None], batch, 0), np.repeat(V[None], batch, 0)
+    return best_time(lambda: model.wrench_batch(Xs, Vs), repeats, 1) / batch
+
+
+def bare_mj_step_time(repeats: int) -> float:
+    scene = screwsim.build_scene()
+    m, d = scene.model, scene.data
+    mujoco.mj_forward(m, d)
+    q0, v0 = d.qpos.copy(), d.qvel.copy()
+
+    def run():
+        d.qpos[:], d.qvel[:], d.time = q0, v0, 0.0
+        for _ in range(100):
+            mujoco.mj_step(m, d)
+
+    return best_time(run, repeats, 1) / 100
+
+
+def section_cost(repeats: int) -> None:
+    print("\n== 1. wrench time vs engaged threads (default sections, loaded, turning) ==")
+    p, c1, c2 = 1.30e-3, 5.0e-3, 3.8e-3
+    print(f"{'threads':>8} {'sections':>8} {'us/wrench':>10} {'ns/thread':>10} {'pieces':>7}")
+    per_thread = []
+    for n in (2, 8, 32, 128):
+        geo = ThreadGeometry(pitch=p, major_radius=c1, minor_radius=c2, length=n * p)
+        m = ThreadModel(geo)
+        X, V = loaded(m, n), turning(geo)
+        t = wrench_time(m, X, V, repeats, batch=max(20, 2000 // n))
+        per_thread.append(t / n)
+        pieces = m.wrench_details(X, V).pieces
+        print(f"{n:8d} {m.sections:8d} {t * 1e6:10.2f} {t / n * 1e9:10.1f} {pieces:7d}")
+    mean = np.mean(per_thread)
+    spread = (max(per_thread) - min(per_thread)) / 2 / mean
+    print(
+        f"cost per thread: mean {mean * 1e9:.1f} ns, spread +-{spread * 100:.0f} % "
+        f"(target +-25 %); per thread-section {mean / ThreadModel(ThreadGeometry.paper()).sections * 1e9:.1f} ns"
+    )
+
+
+def against_reference_and_mujoco(repeats: int) -> None:
+    print("\n== 2. paper screw fully engaged (15.4 turns): C++ vs NumPy reference vs mj_step ==")
+    geo = ThreadGeometry.paper()
+    m = ThreadModel(geo)
+    X, V = loaded(m, geo.turns), turning(geo)
+    t_cpp = wrench_time(m, X, V, repeats)
+    t_single = best_time(lambda: m.wrench(X, V), repeats, 2000)
+    kw = dict(
+        stiffness=m.stiffness,
+        friction=m.friction,
+        slip_velocity=m.slip_velocity,
+        sections=m.sections,
+    )
+    t_ref = best_time(lambda: ref.wrench(geo, m.hole, X, V, **kw), 3, 1)
+    t_step = bare_mj_step_time(repeats)
+    print(f"C++ wrench (batch, per call)   {t_cpp * 1e6:9.2f} us")
+    print(f"C++ wrench (one Python call)   {t_single * 1e6:9.2f} us")
+    print(
+        f"NumPy reference                {t_ref * 1e6:9.0f} us   -> C++ is {t_ref / t_cpp:.0f}x "
+        f"faster (target >= 100x)"
+    )
+    print(
+        f"bare mj_step of the scene      {t_step * 1e6:9.2f} us   -> wrench / mj_step = "
+        f"{t_cpp / t_step:.2f} (target <= 1)"
+    )
+    for n in (8, 12, 16):
+        mf = ThreadModel(geo, sections=n)
+        t = wrench_time(mf, X, V, repeats)
+        print(
+            f"  with sections={n:<3d}            {t * 1e6:9.2f} us   -> wrench / mj_step = "
+            f"{t / t_step:.2f}"
+        )
+
+
+def convergence(quick: bool) -> None:
+    print("\n== 3. sections: error against the converged wrench (4096 sections) ==")
+    print("error = |w_N - w_inf| / max(|w_inf|, floor), floor 1 N (force) and 1 N x c1 (torque);")
+    print("max over poses of each class (axially loaded; lateral contact; tilt contact)")
+    geo = ThreadGeometry.paper()
+    base = ThreadModel(geo, sections=4096)
+    play = base.axial_free_play
+    rng = np.random.default_rng(0)
+    per_class = 10 if quick else 40
+    poses = {"axial": [], "lateral": [], "tilt": []}
+    while min(len(v) for v in poses.values()) < per_class:
+        turns = rng.uniform(8, 15.3)
+        kind = min(poses, key=lambda k: len(poses[k]))
+        if kind == "axial":
+            X = base.centred_pose(
+                turns, axial_offset=rng.choice([-1, 1]) * (play + rng.uniform(2e-6, 60e-6))
+            )
+            X[:2, 3] += rng.normal(size=2) * 30e-6
+        elif kind == "lateral":
+            X = base.centred_pose(turns, axial_offset=rng.uniform(-play, play))
+            d = rng.normal(size=2)
+            X[:2, 3] += d / np.linalg.norm(d) * rng.uniform(0.26e-3, 0.32e-3)
+        else:
+            X = base.centred_pose(turns, axial_offset=rng.uniform(-play, play))
+            a = rng.uniform(0, 2 * math.pi)
+            c = np.array([0, 0, 0.5 * turns * geo.pitch])
+            ang = rng.uniform(0.018, 0.03)
+            k = np.array([math.cos(a), math.sin(a), 0.0])
+            K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+            R = np.eye(3) + math.sin(ang) * K + (1 - math.cos(ang)) * K @ K
+            X[:3, :3] = R @ X[:3, :3]
+            X[:3, 3] = c + R @ (X[:3, 3] - c)
+        if np.linalg.norm(base.wrench(X)[:3]) > 0.05:
+            poses[kind].append((X, turning(geo, rng.uniform(-2, 2))))
+    ref_w = {
+        k: base.wrench_batch(np.array([x for x, _ in v]), np.array([t for _, t in v]))
+        for k, v in poses.items()
+    }
+    print(f"{'N':>5} " + " ".join(f"{k + ' F':>10} {k + ' T':>10}" for k in poses))
+    for n in (4, 8, 12, 16, 20, 24, 32, 64):
+        m = ThreadModel(geo, sections=n)
+        cols = []
+        for k, v in poses.items():
+            w = m.wrench_batch(np.array([x for x, _ in v]), np.array([t for _, t in v]))
+            r = ref_w[k]
+            ef = np.linalg.norm(w[:, :3] - r[:, :3], axis=1) / np.maximum(
+                np.linalg.norm(r[:, :3], axis=1), 1.0
+            )
+            et = np.linalg.norm(w[:, 3:] - r[:, 3:], axis=1) / np.maximum(
+                np.linalg.norm(r[:, 3:], axis=1), geo.major_radius
+            )
+            cols += [f"{ef.max() * 100:9.3f}%", f"{et.max() * 100:9.3f}%"]
+        mark = "  <- default" if n == ThreadModel(geo).sections else ""
+        print(f"{n:5d} " + " ".join(cols) + mark)
+
+
+def stiffness_report() -> None:
+    print("\n== 4. effective axial stiffness of the default k (concentric, not turning) ==")
+    geo = ThreadGeometry.paper()
+    m = ThreadModel(geo)
+    mass = 0.018  # kg, the paper screw (steel shank and cheese head)
+    dt = 5e-4
+    print(
+        f"k = {m.stiffness:.3g} N/m^3, free play +-{m.axial_free_play * 1e6:.1f} um, "
+        f"screw mass {mass * 1e3:.0f} g, dt {dt * 1e3:.1f} ms"
+    )
+    print(
+        f"{'turns':>6} {'load N':>7} {'sink um':>8} {'tangent N/m':>12} {'secant N/m':>11} {'w dt':>6}"
+    )
+    for turns in (10.0, 17e-3 / geo.pitch, geo.turns):
+        st = m.axial_stiffness([1.0, 2.0, 5.0, 10.0], turns=turns)
+        for load, x, kt, ks in zip(st.load, st.displacement, st.tangent, st.secant):
+            print(
+                f"{st.engaged_turns:6.2f} {load:7.1f} {(x - st.free_play) * 1e6:8.1f} "
+                f"{kt:12.3g} {ks:11.3g} {math.sqrt(kt / mass) * dt:6.2f}"
+            )
+    print(
+        "sink = push beyond the free play; w dt = sqrt(tangent / mass) * dt (explicit "
+        "integration is stable only well below 2)"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--quick", action="store_true", help="fewer repeats and poses")
+    args = ap.parse_args()
+    repeats = 5 if args.quick else 25
+    print(
+        f"screwsim {screwsim.__version__}, mujoco {mujoco.__version__}, "
+        f"{platform.processor() or platform.machine()}, python {platform.python_version()}"
+    )
+    section_cost(repeats)
+    against_reference_and_mujoco(repeats)
+    convergence(args.quick)
+    stiffness_report()
+
+
+if __name__ == "__main__":
+    main()
