@@ -20,7 +20,6 @@ import time
 
 import mujoco
 import numpy as np
-
 import screwsim
 from screwsim import ThreadGeometry, ThreadModel
 from screwsim.reference import thread_numpy as ref
@@ -93,12 +92,12 @@ def against_reference_and_mujoco(repeats: int) -> None:
     X, V = loaded(m, geo.turns), turning(geo)
     t_cpp = wrench_time(m, X, V, repeats)
     t_single = best_time(lambda: m.wrench(X, V), repeats, 2000)
-    kw = dict(
-        stiffness=m.stiffness,
-        friction=m.friction,
-        slip_velocity=m.slip_velocity,
-        sections=m.sections,
-    )
+    kw = {
+        "stiffness": m.stiffness,
+        "friction": m.friction,
+        "slip_velocity": m.slip_velocity,
+        "sections": m.sections,
+    }
     t_ref = best_time(lambda: ref.wrench(geo, m.hole, X, V, **kw), 3, 1)
     t_step = bare_mj_step_time(repeats)
     print(f"C++ wrench (batch, per call)   {t_cpp * 1e6:9.2f} us")
