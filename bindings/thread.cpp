@@ -164,11 +164,12 @@ void bind_thread(py::module_& m) {
   py::class_<BoundThreadModel>(m, "ThreadModel",
                                "The thread-interaction model (see thread/model.hpp).")
       .def(py::init([](const ThreadGeometry& screw, const ThreadGeometry& hole, double stiffness,
-                       double friction, double slip_velocity, int sections) {
+                       double friction, double slip_velocity, double damping, int sections) {
              ThreadSettings s;
              s.stiffness = stiffness;
              s.friction = friction;
              s.slip_velocity = slip_velocity;
+             s.damping = damping;
              s.sections = sections;
              try {
                return new BoundThreadModel(screw, hole, s);
@@ -179,7 +180,7 @@ void bind_thread(py::module_& m) {
            py::kw_only(), py::arg("screw"), py::arg("hole"),
            py::arg("stiffness") = thread::kDefaultStiffness,
            py::arg("friction") = thread::kDefaultFriction,
-           py::arg("slip_velocity") = thread::kDefaultSlipVelocity,
+           py::arg("slip_velocity") = thread::kDefaultSlipVelocity, py::arg("damping") = 0.0,
            py::arg("sections") = thread::kDefaultSections)
       .def_property_readonly("screw", [](const BoundThreadModel& b) { return b.model.screw(); })
       .def_property_readonly("hole", [](const BoundThreadModel& b) { return b.model.hole(); })
@@ -189,6 +190,8 @@ void bind_thread(py::module_& m) {
                              [](const BoundThreadModel& b) { return b.model.settings().friction; })
       .def_property_readonly(
           "slip_velocity", [](const BoundThreadModel& b) { return b.model.settings().slip_velocity; })
+      .def_property_readonly("damping",
+                             [](const BoundThreadModel& b) { return b.model.settings().damping; })
       .def_property_readonly("sections", [](const BoundThreadModel& b) { return b.model.sections(); })
       .def_property_readonly("axial_free_play",
                              [](const BoundThreadModel& b) { return b.model.axial_free_play(); })

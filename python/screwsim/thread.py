@@ -255,6 +255,8 @@ class ThreadModel:
             given, else the screw's length.
         slip_velocity: sliding speed (m/s) below which friction is regularized: the friction
             force is -mu N v_t / sqrt(|v_t|^2 + slip_velocity^2).
+        damping: d (s/m), >= 0: Hunt-Crossley normal damping, N = max(0, k V (1 + d v_n))
+            with v_n the screw's velocity into the wall at the force element (default 0: none).
     """
 
     def __init__(
@@ -267,6 +269,7 @@ class ThreadModel:
         sections: int = DEFAULT_SECTIONS,
         hole_depth: float | None = None,
         slip_velocity: float = DEFAULT_SLIP_VELOCITY,
+        damping: float = 0.0,
     ):
         if isinstance(screw, ScrewSpec):
             screw = ThreadGeometry.from_spec(screw)
@@ -290,6 +293,7 @@ class ThreadModel:
             stiffness=v.positive("stiffness", stiffness),
             friction=v.real("friction", friction, low=0.0, high=10.0),
             slip_velocity=v.positive("slip_velocity", slip_velocity),
+            damping=v.real("damping", damping, low=0.0),
             sections=v.integer("sections", sections, low=1, high=100000),
         )
 
@@ -325,6 +329,11 @@ class ThreadModel:
         return self._impl.slip_velocity
 
     @property
+    def damping(self) -> float:
+        """Hunt-Crossley normal damping d (s/m)."""
+        return self._impl.damping
+
+    @property
     def sections(self) -> int:
         """N, sections over [0, 2 pi)."""
         return self._impl.sections
@@ -338,7 +347,8 @@ class ThreadModel:
         return (
             f"ThreadModel(screw={self._screw!r}, hole={self._hole!r}, "
             f"stiffness={self.stiffness!r}, friction={self.friction!r}, "
-            f"sections={self.sections!r}, slip_velocity={self.slip_velocity!r})"
+            f"sections={self.sections!r}, slip_velocity={self.slip_velocity!r}, "
+            f"damping={self.damping!r})"
         )
 
     # -- poses ---------------------------------------------------------------------------

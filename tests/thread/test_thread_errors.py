@@ -28,6 +28,7 @@ def raises(exc, message):
         ({"sections": 100001}, "sections must be an integer in [1, 100000], got 100001"),
         ({"hole_depth": -1.0}, "hole_depth must be a finite number in (0.0, inf], got -1.0"),
         ({"slip_velocity": 0.0}, "slip_velocity must be a finite number in (0.0, inf], got 0.0"),
+        ({"damping": -1.0}, "damping must be a finite number in [0.0, inf], got -1.0"),
     ],
 )
 def test_bad_settings_raise_naming_the_parameter(kwargs, message):

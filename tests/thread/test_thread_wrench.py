@@ -25,8 +25,9 @@ def _loaded_pose(model, turns, push):
 # -- the reference ------------------------------------------------------------------------
 
 
-def test_wrench_equals_the_numpy_reference():
-    model = ThreadModel(PAPER, friction=0.2)
+@pytest.mark.parametrize("damping", [0.0, 30.0])
+def test_wrench_equals_the_numpy_reference(damping):
+    model = ThreadModel(PAPER, friction=0.2, damping=damping)
     rng = np.random.default_rng(2024)
     compared = 0
     for _ in range(40):
@@ -42,6 +43,7 @@ def test_wrench_equals_the_numpy_reference():
             friction=model.friction,
             slip_velocity=model.slip_velocity,
             sections=model.sections,
+            damping=model.damping,
         )
         f_scale = max(np.linalg.norm(w_ref[:3]), 1e-30)
         t_scale = max(np.linalg.norm(w_ref[3:]), 1e-30)
@@ -120,6 +122,28 @@ def test_friction_dissipates_along_the_screw_motion():
         d = m.wrench_details(X, V)
         speed = abs(omega) * math.hypot(d.contact_radius, PAPER.lead_per_radian)
         assert d.wrench @ V == pytest.approx(-d.friction_sum * speed, rel=0.01)
+
+
+def test_normal_damping_resists_the_approach_and_never_pulls():
+    """Hunt-Crossley: N = max(0, k V (1 + d v_n)); the axial force is larger while the screw
+    pushes into the flank than while it backs out (hysteresis), and vanishes when it backs
+    out faster than 1/d."""
+    m = ThreadModel(PAPER, friction=0.0, damping=50.0)  # 1/d = 20 mm/s
+    X = _loaded_pose(m, 12.3, 40e-6)  # pushed into the hole (+h_z)
+    still = m.wrench(X)[2]
+    pushing = m.wrench(X, [0, 0, 5e-3, 0, 0, 0])[2]  # moving further in at 5 mm/s
+    backing = m.wrench(X, [0, 0, -5e-3, 0, 0, 0])[2]
+    fleeing = m.wrench_details(X, [0, 0, -0.1, 0, 0, 0])
+    assert pushing < still < backing < 0
+    n_z = math.cos(PAPER.flank_angle)  # axial part of the flank normal (lead neglected)
+    assert pushing / still == pytest.approx(1 + 50.0 * 5e-3 * n_z, rel=0.01)
+    # (only the few regions whose centroid lies past a crest, on the other flank, remain)
+    assert fleeing.normal_sum < 1e-3 * m.wrench_details(X).normal_sum
+    undamped = ThreadModel(PAPER, friction=0.0)
+    assert m.wrench(X, [0, 0, 5e-3, 0, 0, 0]) != pytest.approx(
+        undamped.wrench(X, [0, 0, 5e-3, 0, 0, 0])
+    )
+    assert m.wrench(X) == pytest.approx(undamped.wrench(X), rel=1e-15)
 
 
 # -- concentric screw: free play and axial stiffness ---------------------------------------

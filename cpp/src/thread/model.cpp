@@ -78,23 +78,30 @@ struct ForceSums {
   int pieces = 0;
 };
 
+// What AddPieceForces needs besides the pieces (model.hpp).
+struct ForceParams {
+  double kappa, mu, v_slip2, damping;
+  bool moving;  // the twist is non-zero (else there is neither friction nor damping)
+  Vector3 v_s, w_s, o;  // twist of {s} and o = -R^T p_HoSo, in {s} coordinates
+};
+
 // Forces of the batched pieces [0, n) (model.hpp) as array expressions over the collector's
 // buffers: Eigen evaluates them in SIMD packets, so the square roots and divisions of several
 // pieces proceed at once. Everything in {s} coordinates.
-void AddPieceForces(const PieceCollector& c, const Vector3& o, double kappa, double mu,
-                    double v_slip2, bool friction_on, const Vector3& v_s, const Vector3& w_s,
-                    ForceSums* sums) {
+void AddPieceForces(const PieceCollector& c, const ForceParams& fp, ForceSums* sums) {
   using Eigen::ArrayXd;
   using Map = Eigen::Map<ArrayXd>;
   const int n = c.n;
   if (n == 0) return;
-  const Map N(c.normal, n), g(c.g, n);
+  const double kappa = fp.kappa;
+  const Map g(c.g, n);
+  Map N(c.normal, n);
   Map r(c.s[0], n), inv(c.s[1], n), nx(c.s[2], n), ny(c.s[3], n), nz(c.s[4], n);
   Map x(c.s[9], n), y(c.s[10], n), z(c.s[11], n);
   inv = Map(c.areas, n).inverse();
-  x = Map(c.qx, n) * inv + o.x();
-  y = Map(c.qy, n) * inv + o.y();
-  z = Map(c.qz, n) * inv + o.z();
+  x = Map(c.qx, n) * inv + fp.o.x();
+  y = Map(c.qy, n) * inv + fp.o.y();
+  z = Map(c.qz, n) * inv + fp.o.z();
   // n ~ e_r + g (kappa / r) e_theta - g e_u; times r^2:
   //   n ~ (r x - g kappa y, r y + g kappa x, -g r^2),  |.|^2 = r^2 (r^2 (1 + g^2) + g^2 kappa^2)
   r = (x.square() + y.square()).max(1e-300).sqrt();
@@ -102,32 +109,34 @@ void AddPieceForces(const PieceCollector& c, const Vector3& o, double kappa, dou
   nx = (r * x - kappa * g * y) * inv;
   ny = (r * y + kappa * g * x) * inv;
   nz = -g * r.square() * inv;
+  Map tx(c.s[5], n), ty(c.s[6], n), tz(c.s[7], n), vn(c.s[8], n);
+  if (fp.moving) {
+    // velocity of the screw at q relative to the hole, and its normal part (> 0: into the wall)
+    tx = fp.v_s.x() + fp.w_s.y() * z - fp.w_s.z() * y;
+    ty = fp.v_s.y() + fp.w_s.z() * x - fp.w_s.x() * z;
+    tz = fp.v_s.z() + fp.w_s.x() * y - fp.w_s.y() * x;
+    vn = tx * nx + ty * ny + tz * nz;
+    // Hunt-Crossley damping: N = k V (1 + d v_n), never pulling
+    if (fp.damping > 0.0) N = (N * (1.0 + fp.damping * vn)).max(0.0);
+  }
   // normal forces -N n and their moments q x f
   Vector3 normal(-(N * nx).sum(), -(N * ny).sum(), -(N * nz).sum());
   Vector3 torque(-(N * (y * nz - z * ny)).sum(), -(N * (z * nx - x * nz)).sum(),
                  -(N * (x * ny - y * nx)).sum());
+  sums->radius_moment += (N * r).sum();
   Vector3 friction = Vector3::Zero();
-  if (friction_on) {
-    // velocity of the screw at q relative to the hole, its part tangent to the flank, and
-    // f_t = -mu N v_t / sqrt(|v_t|^2 + v_slip^2)
-    Map tx(c.s[5], n), ty(c.s[6], n), tz(c.s[7], n), cf(c.s[1], n);
-    tx = v_s.x() + w_s.y() * z - w_s.z() * y;
-    ty = v_s.y() + w_s.z() * x - w_s.x() * z;
-    tz = v_s.z() + w_s.x() * y - w_s.y() * x;
-    Map vn(c.s[0], n);  // r is no longer needed once radius_moment is summed
-    sums->radius_moment += (N * r).sum();
-    vn = tx * nx + ty * ny + tz * nz;
+  if (fp.moving && fp.mu > 0.0) {
+    // the tangential velocity v_t and f_t = -mu N v_t / sqrt(|v_t|^2 + v_slip^2)
+    Map cf(c.s[1], n);
     tx -= vn * nx;
     ty -= vn * ny;
     tz -= vn * nz;
     vn = tx.square() + ty.square() + tz.square();  // |v_t|^2
-    cf = mu * N * (vn + v_slip2).rsqrt();
+    cf = fp.mu * N * (vn + fp.v_slip2).rsqrt();
     friction = Vector3(-(cf * tx).sum(), -(cf * ty).sum(), -(cf * tz).sum());
     torque -= Vector3((cf * (y * tz - z * ty)).sum(), (cf * (z * tx - x * tz)).sum(),
                       (cf * (x * ty - y * tx)).sum());
     sums->friction_sum += (cf * vn.sqrt()).sum();
-  } else {
-    sums->radius_moment += (N * r).sum();
   }
   sums->normal += normal;
   sums->friction += friction;
@@ -214,6 +223,10 @@ ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole
     throw std::invalid_argument("friction must be a finite number in [0, 10], got " +
                                 Num(settings.friction));
   }
+  if (!(std::isfinite(settings.damping) && settings.damping >= 0.0)) {
+    throw std::invalid_argument("damping must be a finite number >= 0, got " +
+                                Num(settings.damping));
+  }
   if (!(std::isfinite(settings.slip_velocity) && settings.slip_velocity > 0.0)) {
     throw std::invalid_argument("slip_velocity must be a finite number > 0, got " +
                                 Num(settings.slip_velocity));
@@ -267,12 +280,16 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   const int N = model.sections();
   const double dphi = kTwoPi / N;
 
-  const Vector3 v_s = R.transpose() * V_hs.head<3>();
-  const Vector3 w_s = R.transpose() * V_hs.tail<3>();
-  const double kappa = screw.lead_per_radian();
-  const bool friction_on =
-      set.friction > 0.0 && (v_s.squaredNorm() > 0.0 || w_s.squaredNorm() > 0.0);
-  const double v_slip2 = set.slip_velocity * set.slip_velocity;
+  ForceParams fp;
+  fp.kappa = screw.lead_per_radian();
+  fp.mu = set.friction;
+  fp.v_slip2 = set.slip_velocity * set.slip_velocity;
+  fp.damping = set.damping;
+  fp.v_s = R.transpose() * V_hs.head<3>();
+  fp.w_s = R.transpose() * V_hs.tail<3>();
+  fp.o = -(R.transpose() * X_hs.translation());
+  fp.moving = (fp.mu > 0.0 || fp.damping > 0.0) &&
+              (fp.v_s.squaredNorm() > 0.0 || fp.w_s.squaredNorm() > 0.0);
 
   PieceCollector pc;
   pc.slope = data->screw_slope.data();
@@ -285,7 +302,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   pc.normal = data->piece_normal.data();
   pc.g = data->piece_slope.data();
   for (int k = 0; k < 12; ++k) pc.s[k] = data->piece_scratch.data() + k * data->piece_capacity;
-  const Vector3 o = -(R.transpose() * X_hs.translation());
   ForceSums sums;
 
   double* sr = data->screw_rho.data();
@@ -303,13 +319,13 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
                                hr, hz, hk);
     if (nh < 2) continue;
     if (pc.n + ns + nh > data->piece_capacity) {  // a section adds fewer than ns + nh
-      AddPieceForces(pc, o, kappa, set.friction, v_slip2, friction_on, v_s, w_s, &sums);
+      AddPieceForces(pc, fp, &sums);
       pc.n = 0;
     }
     pc.frame = &frame;
     SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{hr, hz, hk, nh}, pc);
   }
-  AddPieceForces(pc, o, kappa, set.friction, v_slip2, friction_on, v_s, w_s, &sums);
+  AddPieceForces(pc, fp, &sums);
   out->F_s_h.head<3>() = R * sums.force;
   out->F_s_h.tail<3>() = R * sums.torque;
   out->normal_force_h = R * sums.normal;

@@ -198,7 +198,8 @@ def section(screw, hole, phi, X_hs):
     }
 
 
-def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, sections):
+def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, sections,
+           damping=0.0):
     """Wrench (6,) of the hole on the screw in {h}, torque about the origin of {s}.
 
     Also returns a dict of by-products: ``normal_sum``, ``friction_sum``, ``overlap_volume``,
@@ -232,6 +233,7 @@ def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, 
             n = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
             N = stiffness * reg["mr"] * dphi  # k * volume
             vel = v + np.cross(w, q - t)
+            N = max(0.0, N * (1.0 + damping * (vel @ n)))  # Hunt-Crossley damping
             v_t = vel - (vel @ n) * n
             f_n = -N * n
             f_t = -friction * N * v_t / math.sqrt(v_t @ v_t + slip_velocity**2)

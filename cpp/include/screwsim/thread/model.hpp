@@ -20,10 +20,13 @@
 //                    makes n orthogonal to the screw motion (w = s_z, v = kappa s_z), so with
 //                    mu = 0 the wrench is reciprocal to it: tau_z + kappa f_z = 0 about {s}'s
 //                    axis, exactly.
+//   damping          optional (Hunt-Crossley): N_P = max(0, k V_P (1 + d v_n)), v_n = v_q . n_P
+//                    the normal part of the screw's velocity at q relative to the hole,
+//                    v_q = v + w x (q - p_HoSo) (> 0: into the wall); d in s/m, default 0.
+//                    It vanishes with the penetration, so the force stays continuous.
 //   friction force   -mu N_P v_t / sqrt(|v_t|^2 + v_slip^2), v_t the tangential part (to n_P)
-//                    of the screw's velocity at q relative to the hole: v + w x (q - p_HoSo).
-//                    Coulomb's law, regularized below the slip velocity v_slip (there it is
-//                    viscous with coefficient mu N_P / v_slip).
+//                    of v_q. Coulomb's law, regularized below the slip velocity v_slip (there
+//                    it is viscous with coefficient mu N_P / v_slip).
 //
 // All forces are summed with their moments about the origin of {s}. Cost: O(N x engaged
 // turns); no allocation after the ThreadData is made.
@@ -48,6 +51,7 @@ struct ThreadSettings {
   double stiffness = kDefaultStiffness;        // k (N/m^3), > 0
   double friction = kDefaultFriction;          // mu, in [0, 10]
   double slip_velocity = kDefaultSlipVelocity; // v_slip (m/s), > 0
+  double damping = 0.0;                        // d (s/m), >= 0: Hunt-Crossley normal damping
   int sections = kDefaultSections;             // N, in [1, 100000]
 };
 
