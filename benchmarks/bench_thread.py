@@ -157,22 +157,25 @@ def convergence(quick: bool) -> None:
         k: base.wrench_batch(np.array([x for x, _ in v]), np.array([t for _, t in v]))
         for k, v in poses.items()
     }
-    print(f"{'N':>5} " + " ".join(f"{k + ' F':>10} {k + ' T':>10}" for k in poses))
+    print(
+        f"{'N':>5} "
+        + " ".join(f"{k + ' F':>10} {k + ' T':>10}" for k in poses)
+        + "   max |dF| mN  max |dT| uN m"
+    )
     for n in (4, 8, 12, 16, 20, 24, 32, 64):
         m = ThreadModel(geo, sections=n)
-        cols = []
+        cols, abs_f, abs_t = [], 0.0, 0.0
         for k, v in poses.items():
             w = m.wrench_batch(np.array([x for x, _ in v]), np.array([t for _, t in v]))
             r = ref_w[k]
-            ef = np.linalg.norm(w[:, :3] - r[:, :3], axis=1) / np.maximum(
-                np.linalg.norm(r[:, :3], axis=1), 1.0
-            )
-            et = np.linalg.norm(w[:, 3:] - r[:, 3:], axis=1) / np.maximum(
-                np.linalg.norm(r[:, 3:], axis=1), geo.major_radius
-            )
+            df = np.linalg.norm(w[:, :3] - r[:, :3], axis=1)
+            dt = np.linalg.norm(w[:, 3:] - r[:, 3:], axis=1)
+            abs_f, abs_t = max(abs_f, df.max()), max(abs_t, dt.max())
+            ef = df / np.maximum(np.linalg.norm(r[:, :3], axis=1), 1.0)
+            et = dt / np.maximum(np.linalg.norm(r[:, 3:], axis=1), geo.major_radius)
             cols += [f"{ef.max() * 100:9.3f}%", f"{et.max() * 100:9.3f}%"]
         mark = "  <- default" if n == ThreadModel(geo).sections else ""
-        print(f"{n:5d} " + " ".join(cols) + mark)
+        print(f"{n:5d} " + " ".join(cols) + f"   {abs_f * 1e3:11.1f}  {abs_t * 1e6:12.1f}" + mark)
 
 
 def stiffness_report() -> None:
