@@ -198,8 +198,9 @@ def section(screw, hole, phi, X_hs):
     }
 
 
-def wrench(screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, sections,
-           damping=0.0):
+def wrench(
+    screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, sections, damping=0.0
+):
     """Wrench (6,) of the hole on the screw in {h}, torque about the origin of {s}.
 
     Also returns a dict of by-products: ``normal_sum``, ``friction_sum``, ``overlap_volume``,
