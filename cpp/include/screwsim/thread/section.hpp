@@ -1,0 +1,193 @@
+// Axial cross-sections of the screw and the hole, and the plane sweep over them (paper III-A).
+//
+// The section at angle phi is the half-plane P_phi of {h}: points rho e_rho + z h_z with
+// e_rho = (cos phi, sin phi, 0), rho >= 0. A profile is a polyline of (rho, z) vertices with
+// z non-decreasing; material lies at rho < r_screw(z) for the screw and at rho > r_hole(z) for
+// the hole wall. The penetration region is
+//
+//   Omega(phi) = { (rho, z) : r_hole(z) < rho < r_screw(z),  z in both profiles' z-ranges }.
+//
+// Hole profile: exact. The hole's thread is a helicoid about h_z, so P_phi cuts it in the
+// triangle wave r_hole(z) = f_hole(z - kappa phi), clipped to z in [0, depth].
+//
+// Screw profile (tilted or offset screw): the paper cuts the screw in its own half-plane and
+// ignores the mismatch with P_phi. We do better, at almost no extra cost:
+//  1. take the screw's half-plane whose radial direction u (in {s}) is parallel to P_phi
+//     (R u . m = 0, m = e_z x e_rho the normal of P_phi; the sign with R u . e_rho > 0);
+//  2. every profile vertex (r, u_ax) of that half-plane lies on a helix of the thread (crest,
+//     root, or an end point); turn it along that helix by the angle delta that brings it onto
+//     the plane of P_phi, to first order:
+//        m.(t + R (r u + u_ax e_z)) + delta m.R (r u_perp + kappa e_z) = 0,
+//     and place it on the helix to second order in delta:
+//        q = t + R (r (1 - delta^2 / 2) u + r delta u_perp + (u_ax + kappa delta) e_z);
+//  3. project onto P_phi: rho = e_rho . q, z = e_z . q.
+// delta ~ (lateral offset + tilt x axial distance) / r. The vertices lie on the true helices
+// and on P_phi up to O(r delta^3) (0.4 um at delta = 0.075, i.e. a 0.3 mm offset at r = 4 mm),
+// where the paper's plain projection is off by kappa delta axially (12 um there). Flanks are
+// straight chords between the vertices. For a fixed r, delta is affine in u_ax and the map
+// u_ax -> (rho, z) is quadratic, so crest and root vertices cost a few multiply-adds each.
+//
+// The sweep walks the merged vertex lists once (linear time): between two consecutive
+// breakpoints both profiles are straight, so d(z) = r_screw - r_hole is linear and changes
+// sign at most once; each strip where d > 0 is a trapezoid (or triangle) whose area and first
+// moments are exact closed forms.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "screwsim/notation.hpp"
+#include "screwsim/thread/geometry.hpp"
+
+namespace screwsim::thread {
+
+// Everything about one section that does not depend on the vertex: the plane, the screw's
+// matching half-plane, and the affine maps of its crest and root vertices.
+struct SectionFrame {
+  double cos_phi = 1.0, sin_phi = 0.0;
+  // Crest phase of the screw's matching half-plane: crests at u_ax = screw_phase + n p.
+  double screw_phase = 0.0;
+  // For the screw vertex (r, u_ax):  delta = -(m_t + u_ax a_z) / (r a_up + kappa a_z),
+  //   rho = e_t + r (1 - delta^2/2) b_u + r delta b_up + (u_ax + kappa delta) b_z,
+  //   z   = t_z + r (1 - delta^2/2) c_u + r delta c_up + (u_ax + kappa delta) c_z.
+  double m_t = 0, a_z = 0, a_up = 0, e_t = 0, b_u = 0, b_z = 0, b_up = 0, t_z = 0, c_u = 0,
+         c_z = 0, c_up = 0;
+  // The same for r = c1 (crest) and r = c2 (root):  delta = d0 + d1 u_ax,
+  //   rho = rho0 + rho1 u_ax + rho2 delta^2,  z = z0 + z1 u_ax + z2 delta^2.
+  struct VertexMap {
+    double d0 = 0, d1 = 0, rho0 = 0, rho1 = 0, rho2 = 0, z0 = 0, z1 = 0, z2 = 0;
+    void Apply(double u, double* rho, double* z) const {
+      const double d = d0 + d1 * u, d2 = d * d;
+      *rho = rho0 + rho1 * u + rho2 * d2;
+      *z = z0 + z1 * u + z2 * d2;
+    }
+  };
+  VertexMap crest, root;
+  // {s}-coordinates of a point of P_phi:  q_s = rho b + z c + o  (b = R^T e_rho, c = R^T h_z,
+  // o = -R^T t).
+  Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ(), o = Vector3::Zero();
+};
+
+// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}).
+SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
+                              double sin_phi);
+
+// The map of the screw's section vertices of radius r (see SectionFrame).
+SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r);
+
+// The screw's section vertex for a point (r, u_ax) of its matching half-plane.
+inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_ax, double* rho,
+                        double* z) {
+  MakeVertexMap(f, kappa, r).Apply(u_ax, rho, z);
+}
+
+// Writes the screw's section polyline with z ascending: vertices rho[i], z[i]; per segment i
+// (from vertex i to i+1) its slope drho_dz[i] in the section (0 for a zero-length segment) and
+// its flank slope slope[i] = dr/du along the screw's own axis (+-s).
+// Only the part of the screw whose section may reach the axial window [z_min, z_max] of {h} is
+// written (plus the vertices just outside it). z is made non-decreasing (a no-op for tilts
+// below ~30 deg; beyond that the profile is no function of z and the model is not meaningful).
+// Returns the vertex count (0 when nothing reaches the window). Capacity: MaxProfileVertices.
+int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
+                 double* rho, double* z, double* drho_dz, double* slope);
+
+// Writes the hole's section polyline at angle phi (kappa phi = lead_phase in [0, p)), z
+// ascending, restricted to [max(0, z_min), min(depth, z_max)] extended to the next vertices,
+// with the slopes drho_dz of its segments.
+int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
+                double* rho, double* z, double* drho_dz);
+
+// Upper bound of the vertices either profile function writes for a thread of this length.
+inline int MaxProfileVertices(const ThreadGeometry& g) {
+  return 2 * static_cast<int>(std::ceil(g.length / g.pitch)) + 8;
+}
+
+// ---------------------------------------------------------------------------------------
+// Plane sweep. The visitor gets every strip of penetration, in z order:
+//   vis.Strip(seg, za, zb, rs_a, rs_b, rh_a, rh_b)  screw segment seg, za < zb, screw radii
+//        rs and hole radii rh at both ends, rs >= rh on the strip (equal at a crossing);
+//   vis.EndRegion()  after the last strip of a connected region.
+// Strip integrals (exact for linear radii), with d = rs - rh, sigma = rs + rh, h = zb - za:
+//   area          A   = h (d_a + d_b) / 2
+//   int z dA      M_z = h [za (2 d_a + d_b) + zb (d_a + 2 d_b)] / 6
+//   int rho dA    M_r = h [sigma_a (2 d_a + d_b) + sigma_b (d_a + 2 d_b)] / 12
+inline void StripMoments(double za, double zb, double rsa, double rsb, double rha, double rhb,
+                         double* area, double* mz, double* mr) {
+  constexpr double kSixth = 1.0 / 6.0, kTwelfth = 1.0 / 12.0;
+  const double h = zb - za, da = rsa - rha, db = rsb - rhb;
+  const double wa = 2.0 * da + db, wb = da + 2.0 * db;
+  *area += 0.5 * h * (da + db);
+  *mz += kSixth * h * (za * wa + zb * wb);
+  *mr += kTwelfth * h * ((rsa + rha) * wa + (rsb + rhb) * wb);
+}
+
+// A profile as the sweep reads it: n vertices (rho, z), z ascending, segment slopes k.
+struct Polyline {
+  const double* rho;
+  const double* z;
+  const double* k;
+  int n;
+};
+
+template <class Visitor>
+void SweepPenetration(const Polyline& S, const Polyline& H, Visitor& vis) {
+  if (S.n < 2 || H.n < 2) return;
+  const double z_lo = std::max(S.z[0], H.z[0]);
+  const double z_hi = std::min(S.z[S.n - 1], H.z[H.n - 1]);
+  if (!(z_lo < z_hi)) return;
+  // i, j: the segments of S and H that contain the current z (their upper end is above it)
+  int i = 0, j = 0;
+  while (i < S.n - 2 && S.z[i + 1] <= z_lo) ++i;
+  while (j < H.n - 2 && H.z[j + 1] <= z_lo) ++j;
+  double za = z_lo;
+  double rsa = S.rho[i] + S.k[i] * (za - S.z[i]);
+  double rha = H.rho[j] + H.k[j] * (za - H.z[j]);
+  double da = rsa - rha;
+  bool open = false;
+  for (;;) {
+    const double zs = S.z[i + 1], zh = H.z[j + 1];
+    double zb = std::min(zs, zh);
+    const bool last = zb >= z_hi;
+    if (last) zb = z_hi;
+    const bool at_s = zb == zs, at_h = zb == zh;
+    const double rsb = at_s ? S.rho[i + 1] : S.rho[i] + S.k[i] * (zb - S.z[i]);
+    const double rhb = at_h ? H.rho[j + 1] : H.rho[j] + H.k[j] * (zb - H.z[j]);
+    const double db = rsb - rhb;
+    if (da > 0.0 || db > 0.0) {
+      if (da > 0.0 && db > 0.0) {
+        vis.Strip(i, za, zb, rsa, rsb, rha, rhb);
+        open = true;
+      } else if (da > 0.0) {  // leaves the wall inside the strip
+        const double w = da / (da - db), zc = za + w * (zb - za), rc = rsa + w * (rsb - rsa);
+        if (zc > za) vis.Strip(i, za, zc, rsa, rc, rha, rc);
+        vis.EndRegion();
+        open = false;
+      } else {  // enters the wall inside the strip
+        const double w = da / (da - db), zc = za + w * (zb - za), rc = rsa + w * (rsb - rsa);
+        open = zb > zc;
+        if (open) vis.Strip(i, zc, zb, rc, rsb, rc, rhb);
+      }
+    }
+    if (last) break;
+    za = zb;
+    rsa = rsb;
+    rha = rhb;
+    // step past the vertex at za; a zero-length (clamped) segment makes the profile jump
+    if (at_s && ++i < S.n - 1 && S.z[i + 1] <= za) {
+      while (i < S.n - 2 && S.z[i + 1] <= za) ++i;
+      rsa = S.rho[i];
+    }
+    if (at_h && ++j < H.n - 1 && H.z[j + 1] <= za) {
+      while (j < H.n - 2 && H.z[j + 1] <= za) ++j;
+      rha = H.rho[j];
+    }
+    da = rsa - rha;
+    if (open && !(da > 0.0)) {  // only after a jump
+      vis.EndRegion();
+      open = false;
+    }
+  }
+  if (open) vis.EndRegion();
+}
+
+}  // namespace screwsim::thread

@@ -1,0 +1,234 @@
+#include "screwsim/thread/section.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace screwsim::thread {
+
+namespace {
+
+// Profile radius of a thread at axial coordinate w measured from a crest.
+inline double ProfileRadius(const ThreadGeometry& g, double w) {
+  const double q = w / g.pitch;
+  const double t = q - static_cast<double>(static_cast<long>(q) - (q < static_cast<long>(q)));
+  // t in [0, 1): 0 crest, 1/2 root
+  return g.major_radius - g.flank_slope() * g.pitch * std::min(t, 1.0 - t);
+}
+
+// Slope dr/du on grid interval m (from vertex m to m + 1): crests at even m.
+inline double IntervalSlope(long m, double s) { return (m % 2 == 0) ? -s : s; }
+
+// floor(x / h) and ceil(x / h) without the libm calls (|x / h| is far below 2^62 here).
+inline long FloorDiv(double x, double h) {
+  const double q = x / h;
+  const long t = static_cast<long>(q);
+  return t - (q < static_cast<double>(t));
+}
+inline long CeilDiv(double x, double h) {
+  const double q = x / h;
+  const long t = static_cast<long>(q);
+  return t + (q > static_cast<double>(t));
+}
+
+// The vertices of a triangle-wave grid u_m = phase + m h (m even: crest) covering [lo, hi],
+// clipped to [0, top]: the first vertex is the grid vertex at or below lo, or the end 0; then
+// the grid vertices m_first + 1 .. m_last strictly inside; the last is the grid vertex
+// m_end (at or above hi) or the end `top`. m_first is the grid interval that starts at (or
+// contains) the first vertex.
+struct GridRange {
+  long m_first = 0, m_last = 0, m_end = 0;
+  bool start_on_grid = false, end_on_grid = false;
+  double u_start = 0.0, u_end = 0.0;
+  int count() const { return static_cast<int>(m_last - m_first) + 2; }
+};
+
+bool MakeGridRange(double phase, double h, double lo, double hi, double top, GridRange* g) {
+  const long m_lo = FloorDiv(lo - phase, h), m_hi = CeilDiv(hi - phase, h);
+  long m = m_lo;
+  bool start_on_grid = phase + m * h >= 0.0;
+  if (!start_on_grid) {
+    while (phase + (m + 1) * h <= 0.0) ++m;
+    start_on_grid = phase + m * h >= 0.0;
+  }
+  g->u_start = start_on_grid ? phase + m * h : 0.0;
+  g->end_on_grid = phase + m_hi * h <= top;
+  g->u_end = g->end_on_grid ? phase + m_hi * h : top;
+  if (!(g->u_start < g->u_end)) return false;
+  long last = m_hi - 1;
+  if (!g->end_on_grid) {
+    while (last > m && !(phase + last * h < top)) --last;
+  }
+  g->m_first = m;
+  g->m_last = last;
+  g->m_end = m_hi;
+  g->start_on_grid = start_on_grid;
+  return true;
+}
+
+// Makes z non-decreasing and writes the segment slopes drho/dz (0 for zero-length segments).
+void FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
+  bool sorted = true;
+  for (int i = 0; i + 1 < n; ++i) sorted &= z[i + 1] >= z[i];
+  if (!sorted) {  // only past ~30 deg of tilt
+    for (int i = 1; i < n; ++i) z[i] = std::max(z[i], z[i - 1]);
+  }
+  for (int i = 0; i + 1 < n; ++i) {
+    const double dz = z[i + 1] - z[i];
+    drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
+  }
+  drho_dz[n - 1] = 0.0;
+}
+
+}  // namespace
+
+SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
+                              double sin_phi) {
+  SectionFrame f;
+  const Matrix3& R = X_hs.linear();
+  const Vector3& t = X_hs.translation();
+  const double kappa = screw.lead_per_radian();
+  f.cos_phi = cos_phi;
+  f.sin_phi = sin_phi;
+  f.b = cos_phi * R.row(0).transpose() + sin_phi * R.row(1).transpose();  // R^T e_rho
+  const Vector3 a = -sin_phi * R.row(0).transpose() + cos_phi * R.row(1).transpose();  // R^T m
+  f.c = R.row(2).transpose();                                              // R^T h_z
+  f.o = -(R.transpose() * t);
+  // Radial direction u of the screw's half-plane parallel to P_phi: u . a = 0, u . b > 0.
+  double ux = a.y(), uy = -a.x();
+  double nrm = std::sqrt(ux * ux + uy * uy);
+  if (nrm < 1e-12) {  // screw axis normal to P_phi (a 90 deg tilt): any u will do
+    ux = f.b.x();
+    uy = f.b.y();
+    nrm = std::sqrt(ux * ux + uy * uy);
+    if (nrm < 1e-12) {
+      ux = 1.0;
+      uy = 0.0;
+      nrm = 1.0;
+    }
+  }
+  ux /= nrm;
+  uy /= nrm;
+  if (f.b.x() * ux + f.b.y() * uy < 0.0) {
+    ux = -ux;
+    uy = -uy;
+  }
+  const double upx = -uy, upy = ux;  // u_perp = s_z x u
+  double phase = kappa * std::atan2(uy, ux);  // in [-p/2, p/2]
+  if (phase < 0.0) phase += screw.pitch;
+  if (phase >= screw.pitch) phase -= screw.pitch;
+  f.screw_phase = phase;
+  f.m_t = -sin_phi * t.x() + cos_phi * t.y();
+  f.e_t = cos_phi * t.x() + sin_phi * t.y();
+  f.t_z = t.z();
+  f.a_z = a.z();
+  f.a_up = a.x() * upx + a.y() * upy;
+  f.b_u = f.b.x() * ux + f.b.y() * uy;
+  f.b_z = f.b.z();
+  f.b_up = f.b.x() * upx + f.b.y() * upy;
+  f.c_u = f.c.x() * ux + f.c.y() * uy;
+  f.c_z = f.c.z();
+  f.c_up = f.c.x() * upx + f.c.y() * upy;
+  f.crest = MakeVertexMap(f, kappa, screw.major_radius);
+  f.root = MakeVertexMap(f, kappa, screw.minor_radius);
+  return f;
+}
+
+SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r) {
+  SectionFrame::VertexMap v;
+  const double den = r * f.a_up + kappa * f.a_z;
+  if (std::abs(den) > 0.1 * r) {  // else the screw axis lies in P_phi's normal direction
+    v.d0 = -f.m_t / den;
+    v.d1 = -f.a_z / den;
+  }
+  // rho = e_t + r b_u + u b_z + delta (r b_up + kappa b_z) - (r b_u / 2) delta^2, same for z
+  const double tb = r * f.b_up + kappa * f.b_z, tc = r * f.c_up + kappa * f.c_z;
+  v.rho0 = f.e_t + r * f.b_u + v.d0 * tb;
+  v.rho1 = f.b_z + v.d1 * tb;
+  v.rho2 = -0.5 * r * f.b_u;
+  v.z0 = f.t_z + r * f.c_u + v.d0 * tc;
+  v.z1 = f.c_z + v.d1 * tc;
+  v.z2 = -0.5 * r * f.c_u;
+  return v;
+}
+
+int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
+                 double* rho, double* z, double* drho_dz, double* slope) {
+  const double h = 0.5 * screw.pitch, L = screw.length, s = screw.flank_slope();
+  const double kappa = screw.lead_per_radian();
+  // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
+  // crest and the root map, padded by half a pitch.
+  double u_lo = 0.0, u_hi = L;
+  // (the delta^2 terms are far below the padding)
+  if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
+    const double ic = 1.0 / f.crest.z1, ir = 1.0 / f.root.z1;
+    const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
+                         (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
+    u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
+    u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
+    if (!(u_lo < u_hi)) return 0;
+  }
+  const double phase = f.screw_phase;
+  GridRange g;
+  if (!MakeGridRange(phase, h, u_lo, u_hi, L, &g)) return 0;
+  const int n = g.count();
+  // z ascending: in every sane pose the screw's axis points out of the hole (s_z ~ -h_z), so
+  // z falls with u and the vertices are written from the back.
+  const bool backwards = f.crest.z1 < 0.0;
+  const int step = backwards ? -1 : 1;
+  int k = backwards ? n - 1 : 0;          // vertex index of the next vertex in u order
+  int sk = backwards ? n - 2 : 0;         // segment index of the next segment in u order
+  auto grid_vertex = [&](long m, double u) {
+    (m % 2 == 0 ? f.crest : f.root).Apply(u, &rho[k], &z[k]);
+  };
+  if (g.start_on_grid) {
+    grid_vertex(g.m_first, g.u_start);
+  } else {
+    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start, &rho[k], &z[k]);
+  }
+  slope[sk] = IntervalSlope(g.m_first, s);
+  k += step;
+  sk += step;
+  for (long m = g.m_first + 1; m <= g.m_last; ++m) {
+    grid_vertex(m, phase + m * h);
+    slope[sk] = IntervalSlope(m, s);
+    k += step;
+    sk += step;
+  }
+  if (g.end_on_grid) {
+    grid_vertex(g.m_end, g.u_end);
+  } else {
+    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &rho[k], &z[k]);
+  }
+  FinishProfile(rho, z, drho_dz, n);
+  return n;
+}
+
+int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
+                double* rho, double* z, double* drho_dz) {
+  const double s = hole.flank_slope();
+  const double h = 0.5 * hole.pitch;
+  const double a = std::max(0.0, z_min), b = std::min(hole.length, z_max);
+  if (!(a < b)) return 0;
+  GridRange g;
+  if (!MakeGridRange(lead_phase, h, a, b, hole.length, &g)) return 0;
+  const int n = g.count();
+  // the hole's axis is h_z, so drho/dz is the flank slope of the grid interval
+  rho[0] = g.start_on_grid ? (g.m_first % 2 == 0 ? hole.major_radius : hole.minor_radius)
+                           : ProfileRadius(hole, g.u_start - lead_phase);
+  z[0] = g.u_start;
+  drho_dz[0] = IntervalSlope(g.m_first, s);
+  int k = 1;
+  for (long m = g.m_first + 1; m <= g.m_last; ++m, ++k) {
+    rho[k] = m % 2 == 0 ? hole.major_radius : hole.minor_radius;
+    z[k] = lead_phase + m * h;
+    drho_dz[k] = IntervalSlope(m, s);
+  }
+  rho[k] = g.end_on_grid ? (g.m_end % 2 == 0 ? hole.major_radius : hole.minor_radius)
+                         : ProfileRadius(hole, g.u_end - lead_phase);
+  z[k] = g.u_end;
+  drho_dz[k] = 0.0;
+  return n;
+}
+
+}  // namespace screwsim::thread
