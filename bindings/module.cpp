@@ -15,6 +15,7 @@ PYBIND11_MODULE(_core, m) {
   // engine plugins must be registered before a model that uses them is compiled
   screwsim::register_plugins();
   m.attr("FRICTION_PLUGIN") = screwsim::kFrictionPluginName;
+  m.attr("THREAD_PLUGIN") = screwsim::kThreadPluginName;
   screwsim::bind::bind_sim(m);
   screwsim::bind::bind_control(m);
   screwsim::bind::bind_thread(m);

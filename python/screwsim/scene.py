@@ -114,7 +114,9 @@ class SceneConfig:
         tool: sensor and screwdriver.
         head_position: centre of the screw head's top face in {w} (m).
         drive_angle: angle of the slot about the screw axis, from world x (rad).
-        premount_gap: gap between the head's underside and the substrate (m) at the start.
+        premount_gap: requested gap between the head's underside and the substrate (m) at the
+            start. The screw is placed on its thread, centred in the free play, so the actual
+            gap (:attr:`Scene.premount_gap`) differs from it by at most half a pitch.
         tilt: tool tilt eta about the tool's y axis for the initial posture (rad), [0, pi/4].
         timestep: physics time step (s), in (0, control_period]; control_period must be an
             integer multiple of it.
@@ -124,8 +126,15 @@ class SceneConfig:
         bearing_friction: Coulomb friction between the head's underside and the substrate
             (MuJoCo's own, implicit: it must stick under the clamp load).
         friction_velocity_eps: slip speed below which the tool's friction is viscous (m/s).
-        hold_screw: hold the screw with a weld (``temporary_screw_hold``) until the thread model
-            holds it. Temporary: see issue 3.
+        thread_stiffness: the thread model's k (N/m^3), see docs/THREAD_MODEL.md.
+        thread_friction: Coulomb friction of the flanks (lubricated steel: 0.15).
+        thread_sections: sections N of the thread model.
+        hole_scale: hole radii / screw radii (paper: 1.07).
+        hole_depth: threaded depth of the hole (m); default: the screw length + 5 mm.
+        screw_damping: viscous damping of the screw's translations relative to the substrate
+            (N s/m), integrated implicitly; it keeps the explicit thread stiffness stable at
+            the 0.5 ms step (damping ratio ~0.4 of the axial mode). The screw's tilt is damped
+            by ``screw_damping`` x (m^2) (see docs/MODEL.md).
     """
 
     screw: ScrewSpec = field(default_factory=ScrewSpec.paper)
@@ -139,7 +148,12 @@ class SceneConfig:
     contact_friction: float = 0.3
     bearing_friction: float = 0.15
     friction_velocity_eps: float = 1.0e-4
-    hold_screw: bool = True
+    thread_stiffness: float = 7.0e8
+    thread_friction: float = 0.15
+    thread_sections: int = 20
+    hole_scale: float = 1.07
+    hole_depth: float | None = None
+    screw_damping: float = 50.0
 
     def __post_init__(self):
         if not isinstance(self.screw, ScrewSpec):
@@ -163,8 +177,13 @@ class SceneConfig:
         if self.tool.blade_thickness >= self.screw.slot_width:
             raise ValueError(f"tool.blade_thickness must be less than screw.slot_width="
                              f"{self.screw.slot_width}, got {self.tool.blade_thickness}")
-        if not isinstance(self.hold_screw, bool):
-            raise TypeError("hold_screw must be a bool")
+        v.positive("thread_stiffness", self.thread_stiffness)
+        v.real("thread_friction", self.thread_friction, low=0.0, high=2.0)
+        v.integer("thread_sections", self.thread_sections, low=4, high=4096)
+        v.real("hole_scale", self.hole_scale, low=1.0, low_open=True, high=1.2)
+        if self.hole_depth is not None:
+            v.real("hole_depth", self.hole_depth, low=self.screw.length)
+        v.real("screw_damping", self.screw_damping, low=0.0)
 
     @property
     def substeps(self) -> int:
@@ -188,6 +207,11 @@ class Scene:
     def to_xml(self) -> str:
         """The scene as MJCF text (e.g. to open it in MuJoCo's viewer)."""
         return self.spec.to_xml()
+
+    @property
+    def premount_gap(self) -> float:
+        """The actual gap under the head at the start (m), see :func:`thread_placement`."""
+        return thread_placement(self.config)[1]
 
     @property
     def head_top_world(self) -> np.ndarray:
@@ -274,6 +298,28 @@ def _d_half_vertices(R: float, half_w: float, z0: float, z1: float, sign: float,
     return verts
 
 
+def thread_placement(cfg: SceneConfig) -> tuple[float, float]:
+    """Where the screw sits on its thread at the start: (turns, gap).
+
+    The screw is concentric with the hole, centred in the thread's free play (no contact), with
+    its slot at ``cfg.drive_angle`` from world x: in the thread model's frames that is
+    ``X_hs = ThreadModel.centred_pose(turns)`` with ``R_WS = Rz(-2 pi turns)``, so
+    ``turns = n - drive_angle / 2 pi`` for the integer n that brings the head's underside
+    closest to ``premount_gap`` above the substrate. ``gap`` is the resulting gap (m).
+    """
+    sc = cfg.screw
+    depth_wanted = sc.length - cfg.premount_gap
+    n = round(depth_wanted / sc.pitch + cfg.drive_angle / (2 * math.pi))
+    turns = n - cfg.drive_angle / (2 * math.pi)
+    if turns * sc.pitch > sc.length:  # never deeper than the shank
+        turns -= 1.0
+    return turns, sc.length - turns * sc.pitch
+
+
+def _hole_depth(cfg: SceneConfig) -> float:
+    return cfg.screw.length + 5e-3 if cfg.hole_depth is None else cfg.hole_depth
+
+
 def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     sc = cfg.screw
     G = mujoco.mjtGeom
@@ -282,7 +328,26 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     origin = head_top - np.array([0, 0, z_axis_len])
     c, s = math.cos(cfg.drive_angle / 2), math.sin(cfg.drive_angle / 2)
     screw = spec.worldbody.add_body(name="screw", pos=origin.tolist(), quat=[c, 0, 0, s])
-    screw.add_freejoint(name="screw_free")
+    joint = screw.add_freejoint(name="screw_free")
+    # thread friction is dry friction on this joint (screwsim.thread sets its capacity)
+    joint.solref_friction = [2.0 * cfg.timestep, 1.0]
+    # impedance near 1: a stuck screw creeps at tau / (1 - d) ~ nothing (default d = 0.9 lets a
+    # screw held only by its own weight turn ~3 mrad/s)
+    joint.solimp_friction = [0.99, 0.99, 0.001, 0.5, 2.0]
+    spec.activate_plugin(_core.THREAD_PLUGIN)
+    hole = cfg.hole_scale
+    plugin = spec.add_plugin(name="thread", plugin_name=_core.THREAD_PLUGIN, active=True)
+    plugin.config = {
+        "pitch": repr(sc.pitch), "major_radius": repr(sc.major_radius),
+        "minor_radius": repr(sc.minor_radius), "length": repr(sc.length),
+        "hole_major_radius": repr(hole * sc.major_radius),
+        "hole_minor_radius": repr(hole * sc.minor_radius),
+        "hole_depth": repr(_hole_depth(cfg)), "stiffness": repr(cfg.thread_stiffness),
+        "friction": repr(cfg.thread_friction), "sections": str(cfg.thread_sections),
+        "hole_site": "hole",
+    }
+    screw.plugin.name = "thread"
+    screw.plugin.active = True
     r_shank = 0.5 * (sc.major_radius + sc.minor_radius)
     g = screw.add_geom(name="shank_vis", type=G.mjGEOM_CYLINDER, size=[r_shank, sc.length / 2],
                        pos=[0, 0, sc.length / 2], density=sc.density,
@@ -326,28 +391,23 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         # MuJoCo's implicit friction here: the bearing must stick under the clamp load
         _contact(g, cfg, cfg.bearing_friction, condim=3)
     screw.add_site(name="screw_head", pos=[0, 0, z_axis_len], size=[0.0005, 0, 0], group=4)
-    if cfg.hold_screw:
-        eq = spec.add_equality(name="temporary_screw_hold", type=mujoco.mjtEq.mjEQ_WELD,
-                               objtype=mujoco.mjtObj.mjOBJ_BODY, name1="world", name2="screw")
-        data = [0.0] * len(eq.data)  # anchor 0, relpose 0: weld the pose at qpos0
-        data[10] = 1.0               # torquescale
-        eq.data = data
-        eq.solref = [2.0 * cfg.timestep, 1.0]
 
 
 def _add_substrate(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     sc = cfg.screw
     G = mujoco.mjtGeom
-    top = cfg.head_position[2] - sc.head_height - cfg.premount_gap
+    _turns, gap = thread_placement(cfg)
+    top = cfg.head_position[2] - sc.head_height - gap
     hx = max(0.03, 3 * sc.head_radius)
-    hz = max(0.015, 0.75 * sc.length)
+    hz = max(0.015, 0.6 * _hole_depth(cfg))
     x, y = cfg.head_position[0], cfg.head_position[1]
     g = spec.worldbody.add_geom(name="substrate", type=G.mjGEOM_BOX, size=[hx, hx, hz],
                                 pos=[x, y, top - hz], rgba=[0.45, 0.55, 0.65, 1], group=2)
     g.contype, g.conaffinity = 0, _BLADE | _BEARING
     _contact(g, cfg, cfg.contact_friction)
     g = spec.worldbody.add_geom(name="hole_vis", type=G.mjGEOM_CYLINDER,
-                                size=[1.07 * sc.major_radius, 1e-5], pos=[x, y, top + 1e-5],
+                                size=[cfg.hole_scale * sc.major_radius, 1e-5],
+                                pos=[x, y, top + 1e-5],
                                 rgba=[0.1, 0.1, 0.1, 1], group=1)
     _no_contact(g)
     # {h}: z into the hole (world -z), x = world x  -> rotation of pi about x
@@ -415,5 +475,18 @@ def build_scene(config: SceneConfig | None = None, **overrides) -> Scene:
     plugin.config = {"velocity_eps": repr(cfg.friction_velocity_eps), "stability": "0.5",
                      "tool_body": "screwdriver"}
     model = spec.compile()
+    _set_screw_damping(model, cfg)
     data = mujoco.MjData(model)
     return Scene(config=cfg, spec=spec, model=model, data=data)
+
+
+def _set_screw_damping(model: mujoco.MjModel, cfg: SceneConfig) -> None:
+    """Viscous damping of the screw against the substrate, per dof of its free joint (MJCF has
+    one damping per joint): translations ``screw_damping``; tilt ``screw_damping * l^2 / 12``
+    (the same damping spread over the engaged length l); none on the turn about its axis."""
+    dof = model.joint("screw_free").dofadr[0]
+    turns, _gap = thread_placement(cfg)
+    engaged = turns * cfg.screw.pitch
+    model.dof_damping[dof:dof + 3] = cfg.screw_damping
+    model.dof_damping[dof + 3:dof + 5] = cfg.screw_damping * engaged**2 / 12.0
+    model.dof_damping[dof + 5] = 0.0

@@ -72,8 +72,8 @@ def test_frictionless_contact_has_no_tangential_force():
 def test_friction_state_is_reset_with_the_data():
     scene = screwsim.build_scene()
     m, d = scene.model, scene.data
-    assert m.nplugin == 1
-    adr = m.plugin_stateadr[0]
+    inst = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "contact_friction")
+    adr = m.plugin_stateadr[inst]
     d.plugin_state[adr:adr + 6] = 1.0
     mujoco.mj_resetData(m, d)
     assert np.all(d.plugin_state[adr:adr + 6] == 0.0)

@@ -70,8 +70,8 @@ def test_phase_runs_its_duration_in_whole_ticks_and_logs_at_the_decimation(above
     assert res.log.data.shape == (26, len(LOG_COLUMNS))  # ticks 0, 10, ..., 240 + final row
     np.testing.assert_allclose(np.diff(res.log.time[:-1]), 0.01, atol=1e-12)
     assert len(LOG_COLUMNS) == 56 and LOG_COLUMNS[0] == "time" and LOG_COLUMNS[-1] == "aux7"
-    # screw columns are the ground truth pose (held by the temporary weld here)
-    np.testing.assert_allclose(res.log.screw_position[0], sim.data.body("screw").xpos, atol=1e-5)
+    # screw columns are the ground truth pose (the screw rests on its thread)
+    np.testing.assert_allclose(res.log.screw_position[-1], sim.data.body("screw").xpos, atol=1e-12)
 
 
 def test_monitor_ends_the_phase_with_its_label(above_head_posture):

@@ -78,7 +78,8 @@ def test_known_force_at_the_tip_is_read_within_two_percent():
 
 def test_tip_pressed_on_a_plate_reads_the_contact_force_within_two_percent():
     """Push the tip onto the substrate (a fixed plate) with a pose servo aimed below it; the
-    compensated reading must equal the contact force MuJoCo applies to the blade."""
+    compensated reading must equal the contact force on the blade: MuJoCo's normal force plus
+    the screwsim.friction plugin's friction."""
     scene = screwsim.build_scene()
     sim = Simulation(scene)
     top = scene.model.site("hole").pos[2]
@@ -103,6 +104,10 @@ def test_tip_pressed_on_a_plate_reads_the_contact_force_within_two_percent():
         mujoco.mj_contactForce(m, d, i, f6)
         f_W = c.frame.reshape(3, 3).T @ f6[:3]  # force on geom2 by geom1, in {w}
         total += f_W if b2 == sd else -f_W
+    # plus the friction the screwsim.friction plugin applied to the tool (its state)
+    inst = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "contact_friction")
+    adr = m.plugin_stateadr[inst]
+    total += d.plugin_state[adr:adr + 3]
     s = sim.state()
     assert total[2] > 4.0  # the plate pushes the tool up
     np.testing.assert_allclose(s.F_ext_P_W[:3], total, atol=0.02 * np.linalg.norm(total))

@@ -193,6 +193,7 @@ void register_plugins() {
   p.compute = friction_compute;
   p.advance = friction_advance;
   mjp_registerPlugin(&p);
+  register_thread_plugin();
   done = true;
 }
 

@@ -1,0 +1,176 @@
+// The "screwsim.thread" passive plugin: the thread-interaction model (thread/model.hpp) is the
+// physics between the screw and the tapped hole. See plugins.hpp for the contract.
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "screwsim/notation.hpp"
+#include "screwsim/sim/plugins.hpp"
+#include "screwsim/thread/model.hpp"
+
+namespace screwsim {
+
+namespace {
+
+using thread::CalcThreadWrench;
+using thread::ThreadData;
+using thread::ThreadGeometry;
+using thread::ThreadModel;
+using thread::ThreadSettings;
+using thread::ThreadWrench;
+
+const char* kAttributes[] = {"pitch",      "major_radius", "minor_radius", "length",
+                             "hole_major_radius", "hole_minor_radius", "hole_depth",
+                             "stiffness",  "friction",     "sections",     "hole_site"};
+
+class ThreadPlugin {
+ public:
+  ThreadPlugin(const mjModel* m, int instance, const ThreadGeometry& screw, const ThreadGeometry& hole,
+               const ThreadSettings& normal_only, double friction, int body, int hole_site)
+      : model_(screw, hole, normal_only), data_(model_), friction_(friction), body_(body),
+        hole_site_(hole_site), jacp_(3 * static_cast<size_t>(m->nv)), jacr_(3 * static_cast<size_t>(m->nv)) {
+    const int jnt = static_cast<int>(m->body_jntadr[body]);
+    axial_dof_ = static_cast<int>(m->jnt_dofadr[jnt]) + 5;  // free joint: rotation about local z
+    (void)instance;
+  }
+
+  void compute(const mjModel* m, mjData* d, int instance) {
+    // X_hs from the screw body's frame ({s}) and the hole site ({h})
+    const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> R_WH(d->site_xmat + 9 * hole_site_);
+    const Eigen::Map<const Vector3> p_WH(d->site_xpos + 3 * hole_site_);
+    const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> R_WS(d->xmat + 9 * body_);
+    const Eigen::Map<const Vector3> p_WS(d->xpos + 3 * body_);
+    Isometry3 X_hs = Isometry3::Identity();
+    X_hs.linear() = R_WH.transpose() * R_WS;
+    X_hs.translation() = R_WH.transpose() * (p_WS - p_WH);
+    // twist of {s} relative to the (fixed) hole, expressed in {h}
+    mj_jac(m, d, jacp_.data(), jacr_.data(), p_WS.data(), body_);
+    const int nv = static_cast<int>(m->nv);
+    Vector3 v = Vector3::Zero(), w = Vector3::Zero();
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < nv; ++k) {
+        v[r] += jacp_[r * nv + k] * d->qvel[k];
+        w[r] += jacr_[r * nv + k] * d->qvel[k];
+      }
+    }
+    Vector6 V_hs;
+    V_hs.head<3>() = R_WH.transpose() * v;
+    V_hs.tail<3>() = R_WH.transpose() * w;
+    CalcThreadWrench(model_, X_hs, V_hs, &data_, &out_);
+    const Vector3 f_W = R_WH * out_.F_s_h.head<3>();
+    const Vector3 tau_W = R_WH * out_.F_s_h.tail<3>();
+    mj_applyFT(m, d, f_W.data(), tau_W.data(), p_WS.data(), body_, d->qfrc_passive);
+    // Thread friction as MuJoCo dry friction (an implicit constraint: it sticks) on the
+    // screw's turn about its own axis, capacity mu * sum |N_P| r_P of this step's contact.
+    const double capacity = friction_ * out_.normal_sum * out_.contact_radius;
+    const_cast<mjModel*>(m)->dof_frictionloss[axial_dof_] = capacity;
+    mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
+    for (int i = 0; i < 6; ++i) state[i] = out_.F_s_h[i];
+    state[6] = out_.normal_sum;
+    state[7] = out_.contact_radius;
+    state[8] = capacity;
+  }
+
+  void reset(const mjModel* m) { const_cast<mjModel*>(m)->dof_frictionloss[axial_dof_] = 0.0; }
+
+ private:
+  ThreadModel model_;
+  ThreadData data_;
+  ThreadWrench out_;
+  double friction_;
+  int body_, hole_site_, axial_dof_ = -1;
+  std::vector<mjtNum> jacp_, jacr_;
+};
+
+double number(const mjModel* m, int instance, const char* key) {
+  const char* s = mj_getPluginConfig(m, instance, key);
+  if (s == nullptr || s[0] == '\0') throw std::invalid_argument(std::string("missing config '") + key + "'");
+  char* end = nullptr;
+  const double v = std::strtod(s, &end);
+  if (end == s || !std::isfinite(v)) throw std::invalid_argument(std::string("config '") + key + "' is not a number");
+  return v;
+}
+
+ThreadPlugin* instance_of(const mjData* d, int instance) {
+  return reinterpret_cast<ThreadPlugin*>(d->plugin_data[instance]);
+}
+
+int thread_init(const mjModel* m, mjData* d, int instance) {
+  try {
+    int body = -1;
+    for (int b = 0; b < m->nbody; ++b) {
+      if (m->body_plugin[b] == instance) body = b;
+    }
+    if (body < 0) throw std::invalid_argument("the plugin must be attached to the screw's body");
+    const int jnt = static_cast<int>(m->body_jntadr[body]);
+    if (jnt < 0 || m->jnt_type[jnt] != mjJNT_FREE) throw std::invalid_argument("the screw must be a free body");
+    const char* site = mj_getPluginConfig(m, instance, "hole_site");
+    const int hole_site = mj_name2id(m, mjOBJ_SITE, (site && site[0]) ? site : "hole");
+    if (hole_site < 0) throw std::invalid_argument("no hole site");
+    ThreadGeometry screw, hole;
+    screw.pitch = hole.pitch = number(m, instance, "pitch");
+    screw.major_radius = number(m, instance, "major_radius");
+    screw.minor_radius = number(m, instance, "minor_radius");
+    screw.length = number(m, instance, "length");
+    hole.major_radius = number(m, instance, "hole_major_radius");
+    hole.minor_radius = number(m, instance, "hole_minor_radius");
+    hole.length = number(m, instance, "hole_depth");
+    ThreadSettings settings;
+    settings.stiffness = number(m, instance, "stiffness");
+    settings.friction = 0.0;  // normal forces here; friction via the frictionloss constraint
+    settings.sections = static_cast<int>(number(m, instance, "sections"));
+    const double mu = number(m, instance, "friction");
+    if (!(mu >= 0.0)) throw std::invalid_argument("friction must be >= 0");
+    d->plugin_data[instance] = reinterpret_cast<uintptr_t>(
+        new ThreadPlugin(m, instance, screw, hole, settings, mu, body, hole_site));
+  } catch (const std::exception& e) {
+    mju_warning("screwsim.thread: %s", e.what());
+    return -1;
+  }
+  return 0;
+}
+
+void thread_destroy(mjData* d, int instance) {
+  delete instance_of(d, instance);
+  d->plugin_data[instance] = 0;
+}
+
+void thread_copy(mjData* dest, const mjModel*, const mjData* src, int instance) {
+  dest->plugin_data[instance] = reinterpret_cast<uintptr_t>(new ThreadPlugin(*instance_of(src, instance)));
+}
+
+void thread_reset(const mjModel* m, mjtNum* state, void* data, int) {
+  std::fill(state, state + kThreadStateSize, 0.0);
+  if (data) reinterpret_cast<ThreadPlugin*>(data)->reset(m);
+}
+
+void thread_compute(const mjModel* m, mjData* d, int instance, int capability) {
+  if (capability & mjPLUGIN_PASSIVE) instance_of(d, instance)->compute(m, d, instance);
+}
+
+}  // namespace
+
+void register_thread_plugin() {
+  mjpPlugin p;
+  mjp_defaultPlugin(&p);
+  p.name = kThreadPluginName;
+  p.capabilityflags = mjPLUGIN_PASSIVE;
+  p.nattribute = sizeof(kAttributes) / sizeof(kAttributes[0]);
+  p.attributes = kAttributes;
+  p.nstate = +[](const mjModel*, int) { return kThreadStateSize; };
+  p.init = thread_init;
+  p.destroy = thread_destroy;
+  p.copy = thread_copy;
+  p.reset = thread_reset;
+  p.compute = thread_compute;
+  mjp_registerPlugin(&p);
+}
+
+}  // namespace screwsim
