@@ -10,10 +10,12 @@ from ._native import core as _core  # noqa: F401  (loads mujoco first, checks ve
 from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
 from .thread import ThreadGeometry, ThreadModel, ThreadSection, ThreadWrench
+from .trial import ProtocolConfig, TrialResult, run_trial, run_trials
 
 __version__ = _core.__version__
 
 __all__ = [
+    "ProtocolConfig",
     "Scene",
     "SceneConfig",
     "ScrewSpec",
@@ -22,8 +24,11 @@ __all__ = [
     "ThreadSection",
     "ThreadWrench",
     "ToolSpec",
+    "TrialResult",
     "build_scene",
     "control",
     "kinematics",
+    "run_trial",
+    "run_trials",
     "__version__",
 ]
