@@ -123,6 +123,35 @@ void bind_sim(py::module_& m) {
            }),
            py::kw_only(), py::arg("label"), py::arg("direction"), py::arg("distance"));
 
+  py::class_<ForceDirectionMonitor, Monitor>(m, "ForceDirectionMonitor",
+                                             "Edge detector: the contact force on the tool turns by > angle.")
+      .def(py::init([](std::string label, double angle, double min_force, double cutoff_hz, int settle_ticks,
+                       int hold_ticks, const py::object& reference, double dt) {
+             return new ForceDirectionMonitor(std::move(label), angle, min_force, cutoff_hz, settle_ticks,
+                                              hold_ticks, as_vec<3>("reference", reference), dt);
+           }),
+           py::kw_only(), py::arg("label"), py::arg("angle"), py::arg("min_force") = 0.3,
+           py::arg("cutoff_hz") = 50.0, py::arg("settle_ticks") = 50, py::arg("hold_ticks") = 3,
+           py::arg("reference") = py::make_tuple(0.0, 0.0, 0.0), py::arg("dt") = 1e-3)
+      .def_property_readonly("reference", [](const ForceDirectionMonitor& mon) { return to_numpy(mon.reference()); })
+      .def_property_readonly("current_angle", &ForceDirectionMonitor::current_angle)
+      .def_property_readonly("filtered_force",
+                             [](const ForceDirectionMonitor& mon) { return to_numpy(mon.filtered_force()); });
+  py::class_<ForceTiltMonitor, Monitor>(m, "ForceTiltMonitor",
+                                        "Edge detector: the contact force leans towards `toward` by > angle.")
+      .def(py::init([](std::string label, const py::object& toward, double angle, double min_force, double cutoff_hz,
+                       int hold_ticks, double dt) {
+             return new ForceTiltMonitor(std::move(label), as_vec<3>("toward", toward), angle, min_force, cutoff_hz,
+                                         hold_ticks, dt);
+           }),
+           py::kw_only(), py::arg("label"), py::arg("toward"), py::arg("angle"), py::arg("min_force") = 0.3,
+           py::arg("cutoff_hz") = 50.0, py::arg("hold_ticks") = 3, py::arg("dt") = 1e-3)
+      .def_property_readonly("current_tilt", &ForceTiltMonitor::current_tilt);
+  py::class_<ContactLossMonitor, Monitor>(m, "ContactLossMonitor")
+      .def(py::init<std::string, double, double, int, int, double>(), py::kw_only(), py::arg("label"),
+           py::arg("threshold"), py::arg("cutoff_hz") = 50.0, py::arg("settle_ticks") = 20,
+           py::arg("hold_ticks") = 5, py::arg("dt") = 1e-3);
+
   py::class_<ForceSource>(m, "ForceSource", "Adds generalized forces inside every physics step.");
   py::class_<BodyWrenchSource, ForceSource>(m, "BodyWrenchSource")
       .def(py::init([](const py::object& model, int body, const py::object& force, const py::object& torque,

@@ -354,13 +354,15 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                        rgba=[0.8, 0.8, 0.82, 1], group=1)
     _no_contact(g)
     z_floor = sc.length + sc.head_height - sc.slot_depth
-    base_h = z_floor - sc.length
+    # the base cylinder stops 20 um under the slot floor, so a blade on the floor touches the
+    # floor box only (one line contact, not a second one with the cylinder's top)
+    base_h = z_floor - sc.length - 20e-6
     g = screw.add_geom(name="head_base", type=G.mjGEOM_CYLINDER, size=[sc.head_radius, base_h / 2],
                        pos=[0, 0, sc.length + base_h / 2], density=sc.density,
                        rgba=[0.8, 0.8, 0.82, 1], group=2)
     g.contype, g.conaffinity = 0, _HEAD
     _contact(g, cfg, cfg.contact_friction)
-    floor_t = min(0.5e-3, base_h / 2)
+    floor_t = min(0.5e-3, base_h / 2) + 20e-6
     half_len = math.sqrt(sc.head_radius**2 - (sc.slot_width / 2) ** 2)
     g = screw.add_geom(name="slot_floor", type=G.mjGEOM_BOX,
                        size=[half_len, sc.slot_width / 2, floor_t / 2],

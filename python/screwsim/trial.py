@@ -209,3 +209,117 @@ def run_trials(seeds: Iterable[int], *, task: str = "hold", workers: int = 1,
     if progress:
         print()
     return pd.DataFrame(rows)
+
+
+# ---- the mounting task ----------------------------------------------------------------------
+
+def _true_screw_pose(signals: dict, i: int):
+    """Ground-truth screw frame (R_WS, p_WS) at logged row i."""
+    w, x, y, z = signals["screw_quat"][i]
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return R, signals["screw_pos"][i]
+
+
+def _score_insertion(scene_cfg: SceneConfig, signals: dict, R_tool: np.ndarray,
+                     p_tip: np.ndarray) -> dict:
+    """Ground truth at the end of mounting: is the blade in the slot, at its bottom, along it,
+    with the tool on the hole's axis? (The screw itself may roll inside its thread's free play
+    by up to ~2 deg, which a 1.6 mm blade in a 2 mm slot does not constrain: reported apart.)"""
+    sc = scene_cfg.screw
+    R_WS, p_WS = _true_screw_pose(signals, -1)
+    head_top = p_WS + R_WS[:, 2] * (sc.length + sc.head_height)
+    rel = R_WS.T @ (p_tip - head_top)                  # tip in the screw frame, at the head top
+    hole_axis = np.array([0.0, 0.0, 1.0])              # the substrate's normal ({h} is -z)
+    axis_err = math.degrees(math.acos(np.clip(-R_tool[:, 2] @ hole_axis, -1.0, 1.0)))
+    screw_err = math.degrees(math.acos(np.clip(-R_tool[:, 2] @ R_WS[:, 2], -1.0, 1.0)))
+    screw_tilt = math.degrees(math.acos(np.clip(R_WS[:, 2] @ hole_axis, -1.0, 1.0)))
+    blade = R_WS.T @ R_tool[:, 0]
+    yaw_err = math.degrees(math.atan2(abs(blade[1]), abs(blade[0])))  # blade vs slot (s_x)
+    return {"axis_error_deg": axis_err, "tool_screw_angle_deg": screw_err,
+            "screw_tilt_deg": screw_tilt, "blade_yaw_error_deg": yaw_err,
+            "tip_lateral_mm": float(rel[1] * 1e3), "tip_along_mm": float(rel[0] * 1e3),
+            "tip_depth_mm": float(-rel[2] * 1e3)}
+
+
+def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> TrialResult:
+    """Mount the screwdriver on the screw (paper II) and score it against ground truth."""
+    from . import _core
+    from .kinematics import solve_ik
+    from .skills import Knowledge, Mounter, MountParams, Recorder, SkillAbort
+
+    t0 = time.perf_counter()
+    params = MountParams() if params is None else params
+    scene = build_scene(setup.scene)
+    m, d = scene.model, scene.data
+    kn = Knowledge(head_estimate=setup.head_estimate, axis=[0.0, 0.0, 1.0],
+                   screw=scene.config.screw, tool=scene.config.tool)
+    runner = _core.Runner(m, d, scene.config.control_period)
+    rec = Recorder(runner, decimation=record_every)
+    mounter = Mounter(rec, kn, params)
+    # start 15 mm above the estimate, blade tilted, its corner leading towards the robot: the
+    # wrist's yaw then sits in the middle of the +-95 deg that rotation 1 may sweep (over the
+    # paper's workspace every such posture keeps >= 2.3 % of each joint's range)
+    d0 = np.array([-1.0, 0.0, 0.0])
+    R0 = mounter.pass_pose(d0, +1)
+    q0 = solve_ik(m, kn.head_estimate + 0.015 * kn.axis, R0, offset=kn.corner)
+    import mujoco
+
+    mujoco.mj_resetData(m, d)
+    d.qpos[:7] = q0
+    mujoco.mj_forward(m, d)
+    runner.control_point = kn.corner
+    rec.run(_hold_phase(), control_point=kn.corner)
+    failure = None
+    try:
+        out = mounter.run()
+    except SkillAbort as e:
+        failure, out = e.failure, mounter.out
+    sig = rec.signals()
+    metrics = {"drive_found": bool(out.found), "inserted": False,
+               "search_passes": out.passes, "mount_time_s": out.mount_time,
+               "found_at": out.found_at}
+    if out.inserted:
+        s = _score_insertion(scene.config, sig, rec.rotation, rec.position)
+        metrics.update(s)
+        ok = (s["axis_error_deg"] < 1.0 and s["blade_yaw_error_deg"] < 5.0
+              and abs(s["tip_lateral_mm"]) < scene.config.screw.slot_width / 2 * 1e3
+              and s["tip_depth_mm"] > scene.config.screw.slot_depth * 1e3 - 0.3)
+        metrics["inserted"] = ok
+        if not ok and failure is None:
+            failure = "false_insertion"
+    metrics.update(_force_stats(rec))
+    success = failure is None and metrics["inserted"]
+    return TrialResult(seed=setup.seed, task="mount", success=success, failure=failure,
+                       sim_time_s=rec.time, wall_time_s=time.perf_counter() - t0,
+                       phases=list(rec.phases), metrics=metrics, signals=sig)
+
+
+def _hold_phase():
+    from . import control as C
+
+    return C.Phase(duration=0.05, label="start")
+
+
+def _force_stats(rec) -> dict:
+    """Mean / min / max of the normal force the controller saw, per kind of force-servoed
+    phase (after a 50 ms transient at the phase start)."""
+    out = {}
+    by_name: dict[str, list] = {}
+    for (chunk, i) in rec._chunks:
+        name = rec.phases[i].name
+        if name not in ("slide", "rotation_1", "to_boundary", "centre", "rotation_2", "settle"):
+            continue
+        seen = -chunk[5:, 48 + 2]  # aux2 = filtered force on the tool along z of {f}
+        if len(seen):
+            by_name.setdefault(name, []).append(seen)
+    for name, parts in by_name.items():
+        x = np.concatenate(parts)
+        out[f"fn_{name}_mean"] = float(x.mean())
+        out[f"fn_{name}_min"] = float(x.min())
+        out[f"fn_{name}_max"] = float(x.max())
+    return out
+
+
+TASKS["mount"] = _task_mount

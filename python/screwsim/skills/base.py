@@ -1,0 +1,143 @@
+"""What the skills share: what the robot knows, and a recorder that runs phases and keeps the
+trial's phase log and signals.
+
+A skill only ever sees what a real robot would: the F/T signal and the joint state (through the
+phases' logs: tool pose from the arm's kinematics, the compensated wrench), the nominal geometry
+of the screw and the tool, and the noisy estimate of the head centre. Ground truth is for
+scoring, after the fact, in :mod:`screwsim.trial`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _validate as v
+from .. import control as C
+from .._native import core as _core
+from ..scene import ToolSpec
+from ..screws import ScrewSpec
+from ..trial import PhaseRecord
+
+UP = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Knowledge:
+    """What the robot is told about the task.
+
+    Attributes:
+        head_estimate: estimated centre of the head's top face in {w} (3,), m.
+        axis: unit screw axis in {w}, pointing out of the hole (3,) (the substrate is known).
+        screw: nominal geometry of the screw (head radius, slot width and depth, pitch).
+        tool: the screwdriver's geometry (blade width, thickness, edge radius).
+    """
+
+    head_estimate: np.ndarray
+    axis: np.ndarray
+    screw: ScrewSpec
+    tool: ToolSpec
+
+    def __post_init__(self):
+        object.__setattr__(self, "head_estimate", v.vector("head_estimate", self.head_estimate, 3))
+        a = v.vector("axis", self.axis, 3)
+        n = np.linalg.norm(a)
+        if not abs(n - 1.0) < 1e-6:
+            raise ValueError(f"axis must be a unit vector, got norm {n}")
+        object.__setattr__(self, "axis", a / n)
+
+    @property
+    def corner(self) -> np.ndarray:
+        """The blade's leading corner (the paper's tip point c) in the tip frame {t} (3,), m."""
+        return np.array([self.tool.blade_width / 2 - self.tool.edge_radius, 0.0, 0.0])
+
+    def horizontal(self, x: np.ndarray) -> np.ndarray:
+        """The unit projection of x on the head plane."""
+        h = x - (x @ self.axis) * self.axis
+        return h / np.linalg.norm(h)
+
+    def depth(self, p: np.ndarray) -> float:
+        """How far the point p is below the estimated head plane, m (the estimate's error is in
+        the plane, so the plane's height is known)."""
+        return float((self.head_estimate - p) @ self.axis)
+
+
+class SkillAbort(Exception):
+    """A phase ended in a way the skill cannot recover from; ``failure`` labels it."""
+
+    def __init__(self, failure: str, detail: str = ""):
+        super().__init__(f"{failure}: {detail}" if detail else failure)
+        self.failure = failure
+        self.detail = detail
+
+
+@dataclass
+class Recorder:
+    """Runs the phases of one trial on a runner with one shared controller state, keeps the
+    phase records and the decimated signals, and turns a divergence or a joint limit into a
+    :class:`SkillAbort`.
+
+    Signals (every ``decimation`` ticks): time, the compensated wrench in {w} about the control
+    point (``wrench``), the control point's position (``tip``), joint angles (``q``), the screw's
+    true pose (``screw_pos``, ``screw_quat``: scoring only) and the phase index (``phase``).
+    """
+
+    runner: object
+    decimation: int = 10
+    joint_margin: float = 0.02
+    time_limit: float = 60.0
+    state: object = field(default_factory=C.new_state)
+    phases: list = field(default_factory=list)
+    last: C.PhaseResult | None = None
+    _chunks: list = field(default_factory=list)
+
+    def run(self, phase: C.Phase, *, control_point=None, extra_monitors=()) -> C.PhaseResult:
+        """Run one phase (adding the joint-limit monitor), record it, and return its result."""
+        if control_point is not None:
+            self.runner.control_point = control_point
+        limit = _core.JointLimitMonitor(label="joint_limit", margin=self.joint_margin)
+        ph = phase.replace(monitors=tuple(phase.monitors) + tuple(extra_monitors) + (limit,))
+        res = C.run_phase(self.runner, ph, state=self.state)
+        self.last = res
+        o = res.outcome
+        self.phases.append(PhaseRecord(phase.label, o.t_start, o.t_end, o.reason, o.label))
+        lg = res.log
+        idx = np.arange(0, len(lg), self.decimation)
+        self._chunks.append((lg.data[idx], len(self.phases) - 1))
+        if o.reason == "diverged":
+            raise SkillAbort("diverged", o.detail)
+        if o.label == "joint_limit":
+            raise SkillAbort("joint_limit", f"in phase {phase.label}")
+        if o.t_end > self.time_limit:
+            raise SkillAbort("timeout", f"{o.t_end:.1f} s > {self.time_limit:.1f} s")
+        return res
+
+    @property
+    def time(self) -> float:
+        return self.phases[-1].t_end if self.phases else 0.0
+
+    @property
+    def position(self) -> np.ndarray:
+        """Control point position at the end of the last phase, {w} (3,)."""
+        return self.last.log.p_WP[-1].copy()
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Tool orientation R_WT at the end of the last phase (3, 3)."""
+        return self.last.log.R_WP()[-1]
+
+    def mean_wrench(self, ticks: int = 50) -> np.ndarray:
+        """Mean compensated wrench (6,) in {w} about the control point over the last ticks."""
+        return self.last.log.F_ext_P_W[-ticks:].mean(axis=0)
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """The decimated signals of all phases so far (arrays with a common first axis)."""
+        if not self._chunks:
+            return {}
+        data = np.concatenate([c for c, _ in self._chunks])
+        phase = np.concatenate([np.full(len(c), i) for c, i in self._chunks])
+        lg = C.Log(data)
+        return {"time": lg.time, "wrench": lg.F_ext_P_W, "tip": lg.p_WP, "q": lg.q,
+                "quat": lg.quat_WP, "screw_pos": lg.data[:, 41:44], "screw_quat": lg.data[:, 44:48],
+                "phase": phase}
