@@ -63,8 +63,9 @@ class MountParams:
         edge_angle: an edge leans the contact force forward by more than this (rad).
         far_wall_angle: the drive's far wall leans it backward by more than this (rad): above
             friction's atan(mu) (0.29 for mu = 0.3) by a margin.
-        probe_distance: how far the tip creeps on after an edge to find a far wall (m):
-            (slot width + blade thickness) / sin(30 deg) covers crossings steeper than 30 deg.
+        probe_distance: how far the tip creeps on after an edge to find a far wall (m): the
+            slot's width / sin(35 deg) covers crossings steeper than 35 deg; flatter ones are
+            the perpendicular passes' business.
         rim_drop: the corner has passed the end of the slot floor when it drops this far (m).
         rotate_speed: speed of rotations 1 and 2 (rad/s).
         seat_speed: speed of rotation 3 (rad/s).
@@ -95,7 +96,7 @@ class MountParams:
     in_slot_depth: float = 0.25e-3
     edge_angle: float = 0.1
     far_wall_angle: float = 0.8
-    probe_distance: float = 7.0e-3
+    probe_distance: float = 3.5e-3
     rim_drop: float = 0.3e-3
     rotate_speed: float = 0.5
     seat_speed: float = 0.1
@@ -270,16 +271,27 @@ class Mounter:
                                     duration=p.probe_distance / (p.slide_speed / 2) + 0.1,
                                     label="probe"))
 
+    def in_drive(self, where: str) -> bool:
+        """The corner rests below the head plane: it is in the drive (or on its way in)."""
+        if self.depth() > self.p.in_slot_depth:
+            self.out.found, self.out.found_at = True, where
+            self.note(f"corner {self.depth() * 1e3:.2f} mm below the head plane: in the drive")
+            return True
+        return False
+
     def search(self, d0: np.ndarray, start: np.ndarray) -> None:
         """Up to four passes; returns when the corner is in the drive."""
         p, kn = self.p, self.kn
         d1 = np.cross(self.n, d0)
         passes = [(d0, +1), (-d0, -1), (d1, +1), (-d1, -1)][:p.max_passes]
         reach = kn.screw.head_radius + p.estimate_error + 1e-3
+        floor = kn.screw.slot_depth - 0.6e-3
         for k, (d, side) in enumerate(passes):
             self.out.passes = k + 1
             if k > 0:
                 self.reposition(d, side, start)
+                if self.in_drive(f"pass {k + 1} touchdown"):
+                    return
             r = self.slide(d, reach)
             label = r.outcome.label
             if label == "duration":
@@ -290,6 +302,11 @@ class Mounter:
                 # press down again; no contact at all means the tip left the head
                 self.recontact(d)
             self.fence(d)
+            if self.depth() > floor:
+                # the blade fell all the way in: it was lined up with the drive
+                self.out.found, self.out.found_at = True, f"pass {k + 1}"
+                self.note(f"pass {k + 1}: the blade fell into the drive")
+                return
             r = self.probe(d)
             if r.outcome.label == "far_wall":
                 self.note(f"pass {k + 1}: drive edge (far wall after the edge)")
@@ -347,7 +364,13 @@ class Mounter:
         rim_depth = kn.screw.slot_depth + 0.3e-3 + p.rim_drop
         rim = _core.TravelMonitor(label="rim", direction=-n,
                                   distance=max(1e-5, rim_depth - d_floor))
-        r = self.rec.run(C.Phase(frame=f2, modes=PFP, force=self.fn,
+        # in the drive the walls guide the blade: compliant across it and in yaw
+        guided = dict(modes=("position", "impedance", "force", "position", "position",
+                             "impedance"), force=self.fn,
+                      impedance=C.ImpedanceGains(m_o=(10.0, 10.0, 10.0, 0.01, 0.01, 0.01),
+                                                 k_d=(200.0, 200.0, 200.0, 0.2, 0.2, 0.2),
+                                                 k_s=(p.rotate_compliance,) * 3 + (1.0,) * 3))
+        r = self.rec.run(C.Phase(frame=f2, **guided,
                                  motion=C.Motion.line(direction=(1, 0, 0), distance=reach,
                                                       speed=p.slide_speed, blend=0.03),
                                  monitors=(rim,), duration=reach / p.slide_speed + 0.1,
@@ -359,7 +382,7 @@ class Mounter:
         corner_x = abs(self.rec.runner.control_point[0])
         past = max(0.0, rim_depth - d_floor) / math.tan(p.tilt)
         back = floor_end + past - corner_x * math.cos(p.tilt)
-        self.rec.run(C.Phase(frame=f2, modes=PFP, force=self.fn,
+        self.rec.run(C.Phase(frame=f2, **guided,
                              motion=C.Motion.line(direction=(-1, 0, 0), distance=back,
                                                   speed=p.slide_speed, blend=0.03),
                              duration=back / p.slide_speed + 0.1, label="centre"))
@@ -392,10 +415,7 @@ class Mounter:
         try:
             self.touchdown(d0, self.corners[+1])
             start = self.rec.position
-            if self.depth() > self.p.in_slot_depth:
-                self.out.found, self.out.found_at = True, "touchdown"
-                self.note(f"corner {self.depth() * 1e3:.2f} mm below the head plane: in the drive")
-            else:
+            if not self.in_drive("touchdown"):
                 self.search(d0, start)
             self.insert()
         finally:
