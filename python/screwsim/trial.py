@@ -38,12 +38,15 @@ class ProtocolConfig:
         drive_angle: None to draw the slot direction uniformly in [0, 2 pi), else fixed (rad).
         estimate_error: radius of the disc, in the head plane, from which the error of the
             head-centre estimate is drawn uniformly (m), >= 0.
+        estimate_offset: None to draw the estimate's error as above, else a fixed error
+            (dx, dy) in {w} (m), e.g. to put the touchdown at a chosen place on the head.
     """
 
     head_center: tuple[float, float, float] = (0.3, 0.0, 0.4)
     cube_size: float = 0.05
     drive_angle: float | None = None
     estimate_error: float = 1.0e-3
+    estimate_offset: tuple[float, float] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "head_center",
@@ -52,6 +55,11 @@ class ProtocolConfig:
         if self.drive_angle is not None:
             v.real("drive_angle", self.drive_angle)
         v.real("estimate_error", self.estimate_error, low=0.0, high=0.01)
+        if self.estimate_offset is not None:
+            off = v.vector("estimate_offset", self.estimate_offset, 2)
+            if np.hypot(*off) > 0.02:
+                raise ValueError(f"estimate_offset must be within 0.02 m, got {off.tolist()}")
+            object.__setattr__(self, "estimate_offset", tuple(off))
 
 
 @dataclass(frozen=True)
@@ -61,6 +69,7 @@ class TrialSetup:
     seed: int
     scene: SceneConfig
     head_estimate: np.ndarray  # (3,) estimated head centre (top face) in {w}, m
+    error_bound: float         # the estimate's error bound the skill is told (m)
 
 
 def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig) -> TrialSetup:
@@ -72,9 +81,14 @@ def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig) -> Trial
         else protocol.drive_angle
     r = protocol.estimate_error * math.sqrt(rng.uniform())
     a = rng.uniform(0.0, 2 * math.pi)
-    estimate = head + [r * math.cos(a), r * math.sin(a), 0.0]
+    if protocol.estimate_offset is None:
+        estimate = head + [r * math.cos(a), r * math.sin(a), 0.0]
+    else:
+        estimate = head + [*protocol.estimate_offset, 0.0]
     cfg = scene.replace(head_position=tuple(head), drive_angle=float(angle))
-    return TrialSetup(seed=seed, scene=cfg, head_estimate=estimate)
+    bound = protocol.estimate_error if protocol.estimate_offset is None \
+        else float(np.hypot(*protocol.estimate_offset))
+    return TrialSetup(seed=seed, scene=cfg, head_estimate=estimate, error_bound=bound)
 
 
 @dataclass
@@ -244,13 +258,17 @@ def _score_insertion(scene_cfg: SceneConfig, signals: dict, R_tool: np.ndarray,
 
 
 def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> TrialResult:
-    """Mount the screwdriver on the screw (paper II) and score it against ground truth."""
+    """Mount the screwdriver on the screw (paper II) and score it against ground truth.
+
+    The skill is told the estimate's error bound: ``params.estimate_error`` defaults to the
+    protocol's (its offset's size when the offset is fixed)."""
     from . import _core
     from .kinematics import solve_ik
     from .skills import Knowledge, Mounter, MountParams, Recorder, SkillAbort
 
     t0 = time.perf_counter()
-    params = MountParams() if params is None else params
+    if params is None:
+        params = MountParams(estimate_error=max(setup.error_bound, 0.5e-3))
     scene = build_scene(setup.scene)
     m, d = scene.model, scene.data
     kn = Knowledge(head_estimate=setup.head_estimate, axis=[0.0, 0.0, 1.0],

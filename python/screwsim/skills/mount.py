@@ -60,6 +60,9 @@ class MountParams:
         in_slot_depth: the corner is in the drive when it rests this far below the head plane
             (m). The tilted blade wedges ~1 mm deep into a 2 mm slot; 0.25 mm is well above the
             contact's penetration (~0.01 mm) and well below the wedge.
+        deep_in_slot: below this depth the corner is in the drive whatever the force (m).
+        wedge_lean: the corner wedged in the drive has a horizontal contact force of at least
+            this fraction of the normal force (measured ~0.35; on the flat top ~0.05).
         edge_angle: an edge leans the contact force forward by more than this (rad).
         far_wall_angle: the drive's far wall leans it backward by more than this (rad): above
             friction's atan(mu) (0.29 for mu = 0.3) by a margin.
@@ -82,8 +85,10 @@ class MountParams:
             the tip point where it is.
         seat_hold_torque: tightening torque held against the slot walls meanwhile (N m), below
             the ~4 mN m that turns the screw under ``seat_force``.
-        estimate_error: the largest error of the head-centre estimate the skill plans for (m):
-            it bounds the sliding distance and the search.
+        estimate_error: the largest error of the head-centre estimate the skill plans for (m)
+            (the error bound of whatever gave the estimate): it bounds the sliding distance, and
+            an edge found farther than head radius - estimate_error - 0.5 mm from the
+            touchdown point is the head's rim.
     """
 
     tilt: float = math.pi / 10
@@ -94,6 +99,8 @@ class MountParams:
     normal_force: float = 1.0
     slide_speed: float = 5.0e-3
     in_slot_depth: float = 0.25e-3
+    deep_in_slot: float = 0.8e-3
+    wedge_lean: float = 0.2
     edge_angle: float = 0.1
     far_wall_angle: float = 0.8
     probe_distance: float = 3.5e-3
@@ -103,7 +110,7 @@ class MountParams:
     seat_torque: float = 5.0e-4
     seat_rotation: float = 0.15
     max_passes: int = 4
-    estimate_error: float = 4.0e-3
+    estimate_error: float = 1.0e-3
     seat_force: float = 5.0
     rotate_compliance: float = 1000.0
     seat_hold_torque: float = 1.5e-3
@@ -111,6 +118,7 @@ class MountParams:
     def __post_init__(self):
         v.real("tilt", self.tilt, low=0.02, high=math.pi / 4)
         for name in ("approach_speed", "creep_height", "creep_speed", "contact_force",
+                     "deep_in_slot", "wedge_lean",
                      "normal_force", "slide_speed", "in_slot_depth", "probe_distance",
                      "rim_drop", "rotate_speed", "seat_speed", "seat_torque", "seat_rotation",
                      "seat_force", "seat_hold_torque", "rotate_compliance"):
@@ -209,28 +217,29 @@ class Mounter:
         return tool_down(yaw=yaw, tilt=side * self.p.tilt)
 
     def reposition(self, d: np.ndarray, side: int, above: np.ndarray) -> None:
-        """Lift off, go back above the touchdown point and reorient for a pass along d."""
+        """Lift off, turn the tool for a pass along d (its ``side`` corner leading), move that
+        corner back above the touchdown point ``above`` and touch down again."""
         f = self.frame(d)
         self.rec.run(C.Phase(frame=f, motion=C.Motion.line(direction=(0, 0, -1), distance=1e-3,
                                                            speed=0.01, blend=0.03),
-                             duration=0.15, label="lift"))
-        R_to = self.pass_pose(d, side)
+                             duration=0.2, label="lift"))
         corner = self.corners[side]
-        # move the new corner 1 mm above the touchdown point with the new orientation
         R_now = self.rec.rotation
-        p_now = self.rec.position
-        tip_now = p_now - R_now @ self.rec.runner.control_point
-        self.rec.runner.control_point = corner
-        start_corner = tip_now + R_now @ corner
-        goal = above + 1e-3 * self.n
-        rv = _core.rotation_log(R_to @ R_now.T)
+        rv = _core.rotation_log(self.pass_pose(d, side) @ R_now.T)
         ang = float(np.linalg.norm(rv))
-        dist = float(np.linalg.norm(goal - start_corner))
-        T = max(ang / 1.0, dist / 0.01) + 0.2
-        start = (f.R_WF.T @ (start_corner - f.p_WF), f.R_WF.T @ R_now)
-        motion = C.Motion(dp=f.R_WF.T @ (goal - start_corner), dr=f.R_WF.T @ rv, duration=T,
-                          blend=0.1, start=start)
-        self.rec.run(C.Phase(frame=f, motion=motion, duration=T + 0.1, label="reorient"))
+        if ang > 1e-6:
+            self.rotate(f, rv / ang, ang, label="reorient", modes=("position",) * 6, speed=1.0,
+                        control_point=corner)
+        else:
+            self.rec.runner.control_point = corner
+        here = self.rec.position
+        goal = above + 1e-3 * self.n
+        step = goal - here
+        dist = float(np.linalg.norm(step))
+        if dist > 1e-5:
+            self.rec.run(C.Phase(frame=f, motion=C.Motion.line(
+                direction=f.R_WF.T @ step, distance=dist, speed=0.01, blend=0.05),
+                duration=dist / 0.01 + 0.25, label="move"))
         self.touchdown(d, corner)
 
     def slide(self, d: np.ndarray, distance: float):
@@ -258,29 +267,47 @@ class Mounter:
     def fence(self, d: np.ndarray) -> None:
         self.rec.run(C.Phase.virtual_wall(self.frame(d), duration=0.1, label="fence"))
 
+    def _horizontal_distance(self, point: np.ndarray) -> float:
+        x = self.rec.position - point
+        return float(np.linalg.norm(x - (x @ self.n) * self.n))
+
     def probe(self, d: np.ndarray):
         """Creep on along d after an edge: a drive's far wall stops the corner (paper II-B.3)."""
         p = self.p
         wall = _core.ForceTiltMonitor(label="far_wall", toward=-d, angle=p.far_wall_angle)
+        # deeper than the tilted blade wedges into a drive: past the rim (or fallen in)
+        deep = _core.TravelMonitor(label="deep", direction=-self.n,
+                                   distance=max(1e-5, p.deep_in_slot + 0.4e-3 - self.depth()))
         modes = ("position", "impedance", "force", "position", "position", "position")
         return self.rec.run(C.Phase(frame=self.frame(d), modes=modes, force=self.fn,
                                     motion=C.Motion.line(direction=(1, 0, 0),
                                                          distance=p.probe_distance,
                                                          speed=p.slide_speed / 2, blend=0.03),
-                                    monitors=(wall,),
+                                    monitors=(wall, deep),
                                     duration=p.probe_distance / (p.slide_speed / 2) + 0.1,
                                     label="probe"))
 
     def in_drive(self, where: str) -> bool:
-        """The corner rests below the head plane: it is in the drive (or on its way in)."""
-        if self.depth() > self.p.in_slot_depth:
+        """Is the corner, at rest under the normal force, in the drive? It is below the head
+        plane there, wedged between the drive's edges, so the contact force leans sideways
+        (horizontal part >= ``wedge_lean`` of the normal force). On the flat top the force is
+        upright; the top itself may sit a few tenths of a mm low (the screw's free play and its
+        tilt when pressed off its axis), so depth alone is not enough unless it is deep."""
+        p = self.p
+        F = self.rec.mean_wrench(20)[:3]
+        fn = F @ self.n
+        lean = np.linalg.norm(F - fn * self.n) / max(fn, 1e-9)
+        depth = self.depth()
+        if depth > p.deep_in_slot or (depth > p.in_slot_depth and lean > p.wedge_lean):
             self.out.found, self.out.found_at = True, where
-            self.note(f"corner {self.depth() * 1e3:.2f} mm below the head plane: in the drive")
+            self.note(f"corner {depth * 1e3:.2f} mm below the head plane, force lean "
+                      f"{lean:.2f}: in the drive")
             return True
         return False
 
-    def search(self, d0: np.ndarray, start: np.ndarray) -> None:
-        """Up to four passes; returns when the corner is in the drive."""
+    def search(self, d0: np.ndarray, start: np.ndarray, *, from_pose: bool = True) -> None:
+        """Up to four passes; returns when the corner is in the drive. ``from_pose``: the tool
+        is already posed for the first pass at the touchdown point."""
         p, kn = self.p, self.kn
         d1 = np.cross(self.n, d0)
         passes = [(d0, +1), (-d0, -1), (d1, +1), (-d1, -1)][:p.max_passes]
@@ -288,7 +315,7 @@ class Mounter:
         floor = kn.screw.slot_depth - 0.6e-3
         for k, (d, side) in enumerate(passes):
             self.out.passes = k + 1
-            if k > 0:
+            if k > 0 or not from_pose:
                 self.reposition(d, side, start)
                 if self.in_drive(f"pass {k + 1} touchdown"):
                     return
@@ -308,8 +335,12 @@ class Mounter:
                 self.note(f"pass {k + 1}: the blade fell into the drive")
                 return
             r = self.probe(d)
-            if r.outcome.label == "far_wall":
-                self.note(f"pass {k + 1}: drive edge (far wall after the edge)")
+            if r.outcome.label == "deep":
+                # past the rim the corner keeps sinking as the blade pivots on the rim; in a
+                # drive it either meets the far wall or falls to the floor
+                self.fence(d)
+            if r.outcome.label == "far_wall" or self.depth() > floor:
+                self.note(f"pass {k + 1}: drive edge (far wall or floor after the edge)")
                 self.out.found, self.out.found_at = True, f"pass {k + 1}"
                 return
             self.note(f"pass {k + 1}: head boundary (no far wall within the probe)")
@@ -321,38 +352,42 @@ class Mounter:
         return self.kn.horizontal(self.rec.rotation[:, 0] *
                                   np.sign(self.rec.runner.control_point[0]))
 
+    def rotation_1(self) -> bool:
+        """Rotation 1 (II-C): turn about the head normal through the tip point, the tip
+        compliant across (impedance, as the paper's contact c2) and pressed down, until the
+        blade lines up with the drive and drops in. The blade is a line, so it lines up within
+        +-90 deg; a corner resting against a wall says which way is shorter (the horizontal
+        force is then the wall's normal), so that way goes first. True if the blade dropped."""
+        p, n = self.p, self.n
+        floor = self.kn.screw.slot_depth - 0.6e-3
+        d = self.corner_direction()
+        f = self.frame(d)
+        self.rec.run(C.Phase(frame=f, modes=PFP, force=self.fn, duration=0.1, label="feel"))
+        F = self.rec.mean_wrench()[:3]
+        Fh = F - (F @ n) * n
+        sign = 1.0
+        if np.linalg.norm(Fh) > 0.05 * p.normal_force:
+            s_guess = np.cross(n, Fh / np.linalg.norm(Fh))
+            a = [math.atan2(np.cross(d, c) @ n, d @ c) for c in (s_guess, -s_guess)]
+            sign = math.copysign(1.0, a[int(np.argmin(np.abs(a)))])
+        modes = ("impedance", "impedance", "force", "position", "position", "position")
+        soft = C.ImpedanceGains(m_o=10.0, k_d=200.0, k_s=p.rotate_compliance)
+        limit = math.pi / 2 + 0.1
+        for k, angle in enumerate((sign * limit, -2 * sign * limit)):
+            drop = _core.TravelMonitor(label="dropped", direction=-n,
+                                       distance=max(1e-5, floor - self.depth()))
+            r = self.rotate(f, n, angle, label="rotation_1", modes=modes, monitors=(drop,),
+                            impedance=soft)
+            if r.outcome.label == "dropped":
+                self.note(f"rotation 1: the blade dropped into the drive on sweep {k + 1}")
+                return True
+        return False
+
     def insert(self) -> None:
         p, kn, n = self.p, self.kn, self.n
         floor = kn.screw.slot_depth - 0.6e-3  # the blade is down in the drive below this depth
-        d = self.corner_direction()
-        f = self.frame(d)
-        if self.depth() < floor:
-            # Rotation 1 (II-C): turn about the head normal through the tip point, the tip
-            # compliant across (impedance, as the paper's contact c2) and pressed down, until
-            # the blade lines up with the drive and drops in. The blade is a line, so it lines
-            # up within +-90 deg; a corner resting against a wall says which way is shorter
-            # (the horizontal force is then the wall's normal), so that way goes first.
-            self.rec.run(C.Phase(frame=f, modes=PFP, force=self.fn, duration=0.1, label="feel"))
-            F = self.rec.mean_wrench()[:3]
-            Fh = F - (F @ n) * n
-            sign = 1.0
-            if np.linalg.norm(Fh) > 0.05 * p.normal_force:
-                s_guess = np.cross(n, Fh / np.linalg.norm(Fh))
-                a = [math.atan2(np.cross(d, c) @ n, d @ c) for c in (s_guess, -s_guess)]
-                sign = math.copysign(1.0, a[int(np.argmin(np.abs(a)))])
-            modes = ("impedance", "impedance", "force", "position", "position", "position")
-            soft = C.ImpedanceGains(m_o=10.0, k_d=200.0, k_s=p.rotate_compliance)
-            limit = math.pi / 2 + 0.1
-            for k, angle in enumerate((sign * limit, -2 * sign * limit)):
-                drop = _core.TravelMonitor(label="dropped", direction=-n,
-                                           distance=max(1e-5, floor - self.depth()))
-                r = self.rotate(f, n, angle, label="rotation_1", modes=modes, monitors=(drop,),
-                                impedance=soft)
-                if r.outcome.label == "dropped":
-                    break
-            else:
-                raise SkillAbort("no_drop", "the blade did not drop into the drive")
-            self.note(f"rotation 1: the blade dropped into the drive on sweep {k + 1}")
+        if self.depth() < floor and not self.rotation_1():
+            raise SkillAbort("no_drop", "the blade did not drop into the drive")
         s_dir = self.corner_direction()
         self.out.slot_direction = s_dir
         # to the head boundary along the drive, corner leading, then centre the blade
@@ -416,7 +451,12 @@ class Mounter:
             self.touchdown(d0, self.corners[+1])
             start = self.rec.position
             if not self.in_drive("touchdown"):
-                self.search(d0, start)
+                # the estimate is off by less than the slot's half-width in most trials, so
+                # the tip point is at the drive's edge: rotation 1 right here finds it
+                if self.rotation_1():
+                    self.out.found, self.out.found_at = True, "touchdown, rotation 1"
+                else:
+                    self.search(d0, start, from_pose=False)
             self.insert()
         finally:
             self.out.mount_time = self.rec.time - t0
