@@ -37,3 +37,85 @@ def plot_wrench(log: PhaseLog, *, title: str = "", frame: str = "sensor"):
     ax_f.set_title(title or f"external wrench on the tool ({frame} frame)")
     fig.tight_layout()
     return fig
+
+
+# phase colours for shading (cycled)
+_PHASE_COLORS = ["#e8f0fe", "#fde8e8", "#e8fde9", "#fdf6e3", "#efe8fd", "#e3f7fd", "#f5f5f5"]
+
+
+def shade_phases(ax, phases, *, label_min_width: float = 0.4):
+    """Shade the phases of a trial on a time axis, labelling the wide ones."""
+    names = []
+    for ph in phases:
+        if ph.name not in names:
+            names.append(ph.name)
+    for ph in phases:
+        c = _PHASE_COLORS[names.index(ph.name) % len(_PHASE_COLORS)]
+        ax.axvspan(ph.t_start, ph.t_end, color=c, lw=0, zorder=0)
+        if ph.t_end - ph.t_start >= label_min_width:
+            ax.text(0.5 * (ph.t_start + ph.t_end), 0.98, ph.name,
+                    transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=6,
+                    rotation=90, clip_on=True, color="0.35")
+
+
+def plot_mount(result, *, title: str | None = None):
+    """A mounting trial in the spirit of the paper's Fig. 6-7: the contact force on the tool
+    (in {w}) against time with the phases shaded, and the tip point's path over the head seen
+    from above, in the screw's frame, with the head and the slot drawn.
+
+    Args:
+        result: a :class:`~screwsim.TrialResult` of task ``"mount"`` (or any task recording
+            the same signals).
+    Returns:
+        The matplotlib Figure.
+    """
+    import numpy as np
+
+    from .trial import _true_screw_pose
+
+    sig = result.signals
+    if "wrench" not in sig or "tip" not in sig:
+        raise ValueError("result must carry 'wrench' and 'tip' signals (a mount trial)")
+    fig = plt.figure(figsize=(12, 5.2))
+    ax = fig.add_axes([0.06, 0.12, 0.52, 0.72])
+    t = sig["time"]
+    W = sig["wrench"]
+    for i, (c, col) in enumerate(zip("xyz", ["tab:red", "tab:green", "tab:blue"])):
+        ax.plot(t, W[:, i], color=col, lw=0.8, label=f"f{c}")
+    shade_phases(ax, result.phases)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("force on the tool, {w} (N)")
+    ax.set_ylim(-3, 6)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8, ncol=3)
+    # tip path over the head, in the screw frame at the start
+    ax2 = fig.add_axes([0.64, 0.12, 0.34, 0.72])
+    R, p = _true_screw_pose(sig, 0)
+    from .scene import SceneConfig  # noqa: F401  (geometry comes with the result's metrics)
+
+    rel = (sig["tip"] - p) @ R
+    head_r = result.metrics.get("head_radius_m", 8e-3)
+    slot_w = result.metrics.get("slot_width_m", 2e-3)
+    a = np.linspace(0, 2 * np.pi, 200)
+    ax2.plot(head_r * 1e3 * np.cos(a), head_r * 1e3 * np.sin(a), "k-", lw=1)
+    L = np.sqrt(head_r**2 - (slot_w / 2) ** 2) * 1e3
+    ax2.fill_between([-L, L], [-slot_w / 2 * 1e3] * 2, [slot_w / 2 * 1e3] * 2, color="0.8",
+                     label="slot")
+    head_top = result.metrics.get("head_top_in_s_m", rel[:, 2].min())
+    below = rel[:, 2] < head_top + 0.3e-3  # the tip point on or in the head (not in the air)
+    ax2.plot(rel[below, 0] * 1e3, rel[below, 1] * 1e3, "-", color="tab:purple", lw=1,
+             label="tip point (in contact)")
+    ax2.plot(rel[0, 0] * 1e3, rel[0, 1] * 1e3, "o", color="tab:orange", label="start")
+    ax2.set_aspect("equal")
+    ax2.set_xlim(-1.3 * head_r * 1e3, 1.3 * head_r * 1e3)
+    ax2.set_ylim(-1.3 * head_r * 1e3, 1.3 * head_r * 1e3)
+    ax2.set_xlabel("x of {s} (mm, along the slot)")
+    ax2.set_ylabel("y of {s} (mm)")
+    ax2.legend(loc="upper right", fontsize=7)
+    ax2.grid(True, alpha=0.3)
+    m = result.metrics
+    fig.suptitle(title or (f"mount, seed {result.seed}: "
+                           f"{'inserted' if m.get('inserted') else 'failed: ' + str(result.failure)}"
+                           f", {m.get('mount_time_s', 0):.1f} s, found at {m.get('found_at', '?')}"),
+                 fontsize=10)
+    return fig

@@ -297,7 +297,9 @@ def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> Tr
     sig = rec.signals()
     metrics = {"drive_found": bool(out.found), "inserted": False,
                "search_passes": out.passes, "mount_time_s": out.mount_time,
-               "found_at": out.found_at}
+               "found_at": out.found_at, "head_radius_m": scene.config.screw.head_radius,
+               "slot_width_m": scene.config.screw.slot_width,
+               "head_top_in_s_m": scene.config.screw.length + scene.config.screw.head_height}
     if out.inserted:
         s = _score_insertion(scene.config, sig, rec.rotation, rec.position)
         metrics.update(s)
@@ -320,18 +322,22 @@ def _hold_phase():
     return C.Phase(duration=0.05, label="start")
 
 
-def _force_stats(rec) -> dict:
-    """Mean / min / max of the normal force the controller saw, per kind of force-servoed
-    phase (after a 50 ms transient at the phase start)."""
+def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "centre",
+                               "rotation_2", "seat")) -> dict:
+    """Mean / min / max of the normal force the controller saw (its filtered F/T signal along
+    z of the phase's frame) in the force-servoed phases, after transients: from 0.1 s after a
+    phase starts to 0.05 s before it ends (an edge, a drop or a wall ends it)."""
     out = {}
     by_name: dict[str, list] = {}
     for (chunk, i) in rec._chunks:
-        name = rec.phases[i].name
-        if name not in ("slide", "rotation_1", "to_boundary", "centre", "rotation_2", "settle"):
+        ph = rec.phases[i]
+        if ph.name not in names:
             continue
-        seen = -chunk[5:, 48 + 2]  # aux2 = filtered force on the tool along z of {f}
+        t = chunk[:, 0]
+        keep = (t >= ph.t_start + 0.1) & (t <= ph.t_end - 0.05)
+        seen = -chunk[keep, 48 + 2]  # aux2: filtered force on the tool along z of {f}
         if len(seen):
-            by_name.setdefault(name, []).append(seen)
+            by_name.setdefault(ph.name, []).append(seen)
     for name, parts in by_name.items():
         x = np.concatenate(parts)
         out[f"fn_{name}_mean"] = float(x.mean())

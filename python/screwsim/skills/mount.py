@@ -264,8 +264,9 @@ class Mounter:
         if r.outcome.label != "contact" or self.depth() > reach:
             raise SkillAbort("slip_off", "the tip lost the head")
 
-    def fence(self, d: np.ndarray) -> None:
-        self.rec.run(C.Phase.virtual_wall(self.frame(d), duration=0.1, label="fence"))
+    def fence(self, d: np.ndarray, label: str = "fence") -> None:
+        """The virtual fence (II-B.2): impedance on the translations of the contact frame."""
+        self.rec.run(C.Phase.virtual_wall(self.frame(d), duration=0.1, label=label))
 
     def _horizontal_distance(self, point: np.ndarray) -> float:
         x = self.rec.position - point
@@ -412,7 +413,7 @@ class Mounter:
                                  label="to_boundary"))
         if r.outcome.label != "rim":
             raise SkillAbort("no_boundary", "the end of the drive was not found")
-        self.fence(s_dir)
+        self.fence(s_dir, label="stop")
         floor_end = math.sqrt(kn.screw.head_radius**2 - (kn.screw.slot_width / 2) ** 2)
         corner_x = abs(self.rec.runner.control_point[0])
         past = max(0.0, rim_depth - d_floor) / math.tan(p.tilt)
