@@ -273,6 +273,7 @@ void bind_control(py::module_& m) {
       .def_readwrite("screw_pitch", &HybridParams::screw_pitch)
       .def_readwrite("null_space", &HybridParams::null_space)
       .def_readwrite("blend_time", &HybridParams::blend_time)
+      .def_readwrite("reset_integrals", &HybridParams::reset_integrals)
       .def_readwrite("regularization", &HybridParams::regularization)
       .def_readwrite("saturate", &HybridParams::saturate)
       .def("validate", &HybridParams::validate, "Raise ValueError naming the first bad parameter.");

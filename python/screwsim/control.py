@@ -285,6 +285,9 @@ class Phase:
         admittance_uses_estimate: admittance axes yield to the ``estimate`` given to
             :func:`run_phase` (a modelled wrench) instead of the F/T reading.
         blend_time: s over which the torque jump at the phase start is blended away (0 off).
+        reset_integrals: start the PID, force and admittance integrals at zero instead of
+            carrying them over from the previous phase (e.g. after a fast free-space move whose
+            tracking lag they hold).
         saturate: clamp torques to the actuator limits.
         label: a name for logs.
     """
@@ -308,6 +311,7 @@ class Phase:
     screw_pitch: float = 0.0
     admittance_uses_estimate: bool = False
     blend_time: float = 0.02
+    reset_integrals: bool = False
     saturate: bool = True
     label: str = "phase"
 
@@ -362,6 +366,7 @@ class Phase:
         p.screw_pitch = v.real("screw_pitch", self.screw_pitch)
         p.admittance_uses_estimate = bool(self.admittance_uses_estimate)
         p.blend_time = v.real("blend_time", self.blend_time)
+        p.reset_integrals = bool(self.reset_integrals)
         p.saturate = bool(self.saturate)
         return p
 

@@ -148,12 +148,12 @@ class SceneConfig:
     contact_friction: float = 0.3
     bearing_friction: float = 0.15
     friction_velocity_eps: float = 1.0e-4
-    thread_stiffness: float = 7.0e8
+    thread_stiffness: float = 1.0e10
     thread_friction: float = 0.15
     thread_sections: int = 20
     hole_scale: float = 1.07
     hole_depth: float | None = None
-    screw_damping: float = 50.0
+    screw_damping: float = 200.0
 
     def __post_init__(self):
         if not isinstance(self.screw, ScrewSpec):

@@ -98,8 +98,10 @@ def test_screw_left_alone_neither_sinks_drifts_nor_chatters_for_ten_seconds():
 
 
 def test_head_seats_on_the_substrate_and_stops_the_screw():
+    # clamped between its head and the thread, the screw's axial mode is the thread's stiffness
+    # (~1e7 N/m at 100 N) on 18 g: that needs the finer step the driving skill seats with
     turned, advance, torque, scene, d = turn_screw(premount_gap=0.5e-3, angle=4 * math.pi,
-                                                   max_time=5.0)
+                                                   max_time=5.0, timestep=2.5e-4)
     m = scene.model
     # the screw went down until the head's underside met the substrate, and no further
     sc = scene.config.screw

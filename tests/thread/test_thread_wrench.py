@@ -191,13 +191,19 @@ def test_axial_stiffness_reports_tangent_and_secant_at_the_loads(model):
     assert st.engaged_turns == pytest.approx(13.08)
 
 
-def test_default_stiffness_holds_5_newton_stiffly_without_sinking(model):
-    """Decision (THREAD_MODEL.md): tangent axial stiffness ~2e5 N/m at 5 N for the paper screw
-    premounted in the scene (17 mm, 13.1 turns engaged); 5 N sinks it < 5 % of a pitch beyond
-    the free play."""
-    st = model.axial_stiffness([5.0], turns=17e-3 / PAPER.pitch)
-    assert 1.8e5 < st.tangent[0] < 2.2e5
-    assert st.displacement[0] - st.free_play < 0.05 * PAPER.pitch
+def test_default_stiffness_carries_a_clamp_load_and_holds_5_newton_without_sinking(model):
+    """Decision (THREAD_MODEL.md, "Stiffness"): k is set by the largest axial load the thread
+    carries before its flanks slide past each other (stripping): F = k V is bounded by the
+    largest overlap, so a soft k strips under a modest clamp load (7e8 N/m^3: 53 N). The
+    default carries > 700 N (the run-to-seat clamp load is ~250 N at 0.5 N m); 5 N then sinks
+    the screw < 1 % of a pitch past the free play."""
+    turns = 17e-3 / PAPER.pitch
+    pushes = np.linspace(model.axial_free_play, 0.5 * PAPER.pitch, 200)
+    force = [-model.wrench(model.centred_pose(turns, axial_offset=e))[2] for e in pushes]
+    assert max(force) > 700.0
+    st = model.axial_stiffness([5.0], turns=turns)
+    assert st.displacement[0] - st.free_play < 0.01 * PAPER.pitch
+    assert 5e5 < st.tangent[0] < 2e6
 
 
 # -- lateral offset and tilt ----------------------------------------------------------------

@@ -71,7 +71,8 @@ void HybridController::reset(const RobotState& s) {
     f.p_WoFo_W = s.p_WP;
   }
   // Integrals carry over on axes whose frame, orientation coordinates and mode are unchanged.
-  const bool same_frame = st.has_integrators && st.integrator_orientation == P.orientation &&
+  const bool same_frame = !P.reset_integrals && st.has_integrators &&
+                          st.integrator_orientation == P.orientation &&
                           (st.integrator_frame.R_WF - f.R_WF).cwiseAbs().maxCoeff() < 1e-12 &&
                           (st.integrator_frame.p_WoFo_W - f.p_WoFo_W).cwiseAbs().maxCoeff() < 1e-12;
   for (int i = 0; i < 6; ++i) {

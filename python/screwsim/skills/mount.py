@@ -240,6 +240,9 @@ class Mounter:
             self.rec.run(C.Phase(frame=f, motion=C.Motion.line(
                 direction=f.R_WF.T @ step, distance=dist, speed=0.01, blend=0.05),
                 duration=dist / 0.01 + 0.25, label="move"))
+        # settle on the pose with fresh integrals (the move's tracking lag would carry over)
+        self.rec.run(C.Phase(frame=f, motion=C.Motion.hold(), duration=0.2, label="hold",
+                             reset_integrals=True))
         self.touchdown(d, corner)
 
     def slide(self, d: np.ndarray, distance: float):

@@ -95,6 +95,7 @@ struct HybridParams {
   double blend_time = 0.02;       // s, bumpless switch between phases; 0 = off
   double regularization = 1e-8;   // added to J M^-1 J^T before factorizing
   bool saturate = true;           // clamp torques to +-tau_max
+  bool reset_integrals = false;   // start every integral at 0 (else they carry over, see reset)
 
   // Throws std::invalid_argument naming the parameter, e.g.
   // "impedance.m_o[2] must be finite and > 0, got 0".

@@ -41,7 +41,7 @@
 namespace screwsim::thread {
 
 // Defaults, chosen and measured in docs/THREAD_MODEL.md.
-inline constexpr double kDefaultStiffness = 7.0e8;      // k (N/m^3)
+inline constexpr double kDefaultStiffness = 1.0e10;     // k (N/m^3), see docs/THREAD_MODEL.md
 inline constexpr double kDefaultFriction = 0.15;        // mu: lubricated steel on steel
 inline constexpr double kDefaultSlipVelocity = 1.0e-4;  // v_slip (m/s)
 inline constexpr int kDefaultSections = 20;             // N
