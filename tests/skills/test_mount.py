@@ -34,6 +34,8 @@ def test_slot_met_on_the_first_pass():
     assert r.success, r.failure
     assert r.metrics["drive_found"] and r.metrics["search_passes"] == 1
     assert r.metrics["found_at"] == "pass 1"
+    # sliding on the head the normal force stays in the paper's band, 1 +- 0.03 N
+    assert 0.97 < r.metrics["fn_slide_min"] and r.metrics["fn_slide_max"] < 1.03
 
 
 def test_slot_met_only_on_the_fourth_pass():
@@ -81,10 +83,8 @@ def test_paper_protocol_twenty_trials_all_found_and_inserted_under_ten_seconds_m
     assert table["drive_found"].all()
     assert table["inserted"].all(), table.loc[~table["inserted"], ["seed", "failure"]]
     assert table["mount_time_s"].median() <= 10.0
-    # the normal force while sliding on the head is the paper's 1 +- 0.03 N
-    slid = table.dropna(subset=["fn_slide_min"])
-    if len(slid):
-        assert slid["fn_slide_min"].min() > 0.97 and slid["fn_slide_max"].max() < 1.03
+    # the normal force held on the head at rest after touchdown: the paper's 1 +- 0.03 N
+    assert table["fn_settle_min"].min() > 0.97 and table["fn_settle_max"].max() < 1.03
     print("mount time median", table["mount_time_s"].median(), "max", table["mount_time_s"].max())
 
 
