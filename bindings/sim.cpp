@@ -204,6 +204,8 @@ model.opt.timestep. Keeps model and data alive.)doc")
            }),
            py::arg("model"), py::arg("data"), py::arg("control_period") = 1e-3)
       .def_property_readonly("substeps", [](const PyRunner& r) { return r.runner->substeps(); })
+      .def("set_timestep", [](PyRunner& r, double dt) { r.runner->set_timestep(dt); }, py::arg("timestep"),
+           "Change the physics time step between phases (control_period must be a multiple).")
       .def_property_readonly("control_period", [](const PyRunner& r) { return r.runner->control_period(); })
       .def_property(
           "control_point", [](const PyRunner& r) { return to_numpy(r.runner->adapter().control_point()); },

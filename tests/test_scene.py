@@ -71,7 +71,10 @@ def test_blade_fits_the_slot_with_a_small_clearance():
     assert 0 < clearance <= 0.5e-3
     m = build_scene().model
     g = m.geom("blade")
-    assert 2 * g.size[1] == pytest.approx(cfg.tool.blade_thickness)
+    assert 2 * g.size[1] == pytest.approx(cfg.tool.blade_thickness - 20e-6)
+    edge = m.geom("blade_edge_p")
+    # the edge capsules make the blade's full thickness at its bottom
+    assert 2 * (abs(m.geom_pos[edge.id][1]) + edge.size[0]) == pytest.approx(cfg.tool.blade_thickness)
 
 
 def test_tool_tip_is_at_the_documented_offset_from_the_sensor():

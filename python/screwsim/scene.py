@@ -133,8 +133,10 @@ class SceneConfig:
         hole_depth: threaded depth of the hole (m); default: the screw length + 5 mm.
         screw_damping: viscous damping of the screw's translations relative to the substrate
             (N s/m), integrated implicitly; it keeps the explicit thread stiffness stable at
-            the 0.5 ms step (damping ratio ~0.4 of the axial mode). The screw's tilt is damped
-            by ``screw_damping`` x (m^2) (see docs/MODEL.md).
+            the 0.5 ms step (see docs/MODEL.md).
+        screw_tilt_damping: the same for the screw's tilt (N m s/rad): the thread's tilt
+            stiffness on the screw's ~1e-6 kg m^2 is explicit too, and stiffens when a blade's
+            impact loads the thread sideways.
     """
 
     screw: ScrewSpec = field(default_factory=ScrewSpec.paper)
@@ -154,6 +156,7 @@ class SceneConfig:
     hole_scale: float = 1.07
     hole_depth: float | None = None
     screw_damping: float = 200.0
+    screw_tilt_damping: float = 0.05
 
     def __post_init__(self):
         if not isinstance(self.screw, ScrewSpec):
@@ -184,6 +187,7 @@ class SceneConfig:
         if self.hole_depth is not None:
             v.real("hole_depth", self.hole_depth, low=self.screw.length)
         v.real("screw_damping", self.screw_damping, low=0.0)
+        v.real("screw_tilt_damping", self.screw_tilt_damping, low=0.0)
 
     @property
     def substeps(self) -> int:
@@ -270,8 +274,10 @@ def _add_tool(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     tip_z = tool.tip_offset
     w, t, L, r = tool.blade_width, tool.blade_thickness, tool.blade_length, tool.edge_radius
     # blade faces: a box from the shaft to the edge capsules' axes
+    # (10 um thinner than the edges: at the bottom the edge capsules alone touch a wall, not
+    # the box as well, which would double those contacts)
     g = sd.add_geom(name="blade", type=G.mjGEOM_BOX,
-                    size=[w / 2 - r, t / 2, (L - r) / 2], pos=[0, 0, z1 + (L - r) / 2],
+                    size=[w / 2 - r, t / 2 - 10e-6, (L - r) / 2], pos=[0, 0, z1 + (L - r) / 2],
                     density=STEEL_DENSITY, rgba=[0.7, 0.7, 0.75, 1], group=2)
     g.contype, g.conaffinity = _BLADE, 0
     _contact(g, cfg, cfg.contact_friction)
@@ -484,11 +490,9 @@ def build_scene(config: SceneConfig | None = None, **overrides) -> Scene:
 
 def _set_screw_damping(model: mujoco.MjModel, cfg: SceneConfig) -> None:
     """Viscous damping of the screw against the substrate, per dof of its free joint (MJCF has
-    one damping per joint): translations ``screw_damping``; tilt ``screw_damping * l^2 / 12``
-    (the same damping spread over the engaged length l); none on the turn about its axis."""
+    one damping per joint): translations ``screw_damping``, tilts ``screw_tilt_damping``, none
+    on the turn about its axis."""
     dof = model.joint("screw_free").dofadr[0]
-    turns, _gap = thread_placement(cfg)
-    engaged = turns * cfg.screw.pitch
     model.dof_damping[dof:dof + 3] = cfg.screw_damping
-    model.dof_damping[dof + 3:dof + 5] = cfg.screw_damping * engaged**2 / 12.0
+    model.dof_damping[dof + 3:dof + 5] = cfg.screw_tilt_damping
     model.dof_damping[dof + 5] = 0.0

@@ -347,3 +347,137 @@ def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "ce
 
 
 TASKS["mount"] = _task_mount
+
+
+# ---- the driving tasks ----------------------------------------------------------------------
+
+def _inserted_posture(scene, kn, margin: float = 0.15):
+    """Set-up for task "drive" (the paper's driving trials start inserted): the tool upright
+    on the hole's axis, its blade along the slot on the slot floor, the wrist's yaw chosen
+    between the two that fit the slot as the one leaving joint 7 the most room to tighten.
+    Uses the scene's truth: it is the trial's initial condition, not the skill's knowledge."""
+    from .kinematics import solve_ik, tool_down
+
+    m = scene.model
+    sc, cfg = scene.config.screw, scene.config
+    tip = np.array(cfg.head_position) - (sc.slot_depth - 0.05e-3) * np.array([0.0, 0.0, 1.0])
+    best = None
+    for yaw in (cfg.drive_angle, cfg.drive_angle + math.pi):
+        # tool_down(yaw) has its x (the blade) along world -x turned by yaw
+        try:
+            q = solve_ik(m, tip, tool_down(yaw=yaw + math.pi, tilt=0.0))
+        except ValueError:
+            continue
+        room = 3.05433 - margin - q[6]
+        if q[6] > -3.05433 + margin and (best is None or room > best[0]):
+            best = (room, q)
+    if best is None:
+        raise RuntimeError("no inserted posture within the joint limits")
+    return best[1]
+
+
+def _knowledge(setup: TrialSetup, scene) -> "object":
+    from .skills import Knowledge
+
+    return Knowledge(head_estimate=setup.head_estimate, axis=[0.0, 0.0, 1.0],
+                     screw=scene.config.screw, tool=scene.config.tool,
+                     substrate=scene.model.site("hole").pos.copy())
+
+
+def _drive_metrics(scene, rec, out, sig) -> dict:
+    """The driving outcome, measured by the skill and by ground truth (from the first stroke
+    on: before it the screw only drops through its thread's free play)."""
+    sc = scene.config.screw
+    names = [rec.phases[i].name for i in sig["phase"]]
+    first = names.index("stroke") if "stroke" in names else 0
+    sig = {k: (a[first:] if len(a) == len(names) else a) for k, a in sig.items()}
+    R0, p0 = _true_screw_pose(sig, 0)
+    R1, p1 = _true_screw_pose(sig, -1)
+    rel = R0.T @ R1
+    turns_truth = None
+    # the screw's turn about its axis, unwrapped over the recorded samples
+    angs = []
+    for i in range(len(sig["time"])):
+        R, _ = _true_screw_pose(sig, i)
+        Rr = R0.T @ R
+        angs.append(math.atan2(Rr[1, 0], Rr[0, 0]))
+    turns_truth = -float(np.unwrap(np.array(angs))[-1]) / (2 * math.pi)
+    advance = float((p0 - p1) @ np.array([0.0, 0.0, 1.0]))
+    del rel
+    it = out.iteration_times
+    return {"iterations": out.iterations, "strokes": out.strokes,
+            "mean_iteration_time_s": float(np.mean(it)) if it else float("nan"),
+            "turns": turns_truth, "advance_m": advance,
+            "advance_per_turn_pitch": (advance / turns_truth / sc.pitch) if turns_truth else
+            float("nan"),
+            "seated": bool(out.seated), "snug": bool(out.snug),
+            "final_torque_nm": float(out.final_torque), "tool_turned_rad": out.turned}
+
+
+def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False, params=None,
+                record_every: int = 10, start_inserted: bool = True) -> TrialResult:
+    """Drive the screw from an inserted start (paper IV-A: ``iterations`` strokes, each with
+    its ratchet), or run it to seat (``to_seat``)."""
+    from . import _core
+    from . import control as C
+    from .skills import Driver, DriveParams, Recorder, SkillAbort
+
+    import mujoco
+
+    t0 = time.perf_counter()
+    params = DriveParams() if params is None else params
+    scene = build_scene(setup.scene)
+    m, d = scene.model, scene.data
+    kn = _knowledge(setup, scene)
+    runner = _core.Runner(m, d, scene.config.control_period)
+    rec = Recorder(runner, decimation=record_every, time_limit=300.0)
+    q0 = _inserted_posture(scene, kn)
+    mujoco.mj_resetData(m, d)
+    d.qpos[:7] = q0
+    mujoco.mj_forward(m, d)
+    rec.run(C.Phase(duration=0.05, label="start"), control_point=np.zeros(3))
+    drv = Driver(rec, kn, params)
+    failure = None
+    try:
+        # press the blade onto the slot floor and turn until it is against the walls
+        h = drv.h
+        rec.run(C.Phase(frame=h, modes=("position",) * 2 + ("force",) + ("position",) * 3,
+                        force=(0, 0, params.axial_force, 0, 0, 0), force_ramp=0.1,
+                        force_gains=params.force_gains, duration=0.3, label="press"))
+        felt = C.wrench_above(5, params.seat_torque, label="torque", hold_ticks=5)
+        r = drv.torque_phase(0.3, 0.2, label="engage", monitors=(felt,))
+        drv.record_torque(r)
+        out = drv.run(iterations=None if to_seat else iterations, to_seat=to_seat)
+    except SkillAbort as e:
+        failure, out = e.failure, drv.out
+    sig = rec.signals()
+    metrics = _drive_metrics(scene, rec, out, sig)
+    metrics.update(_clamp_metrics(scene, d))
+    success = failure is None and (out.seated if to_seat else out.iterations >= iterations)
+    return TrialResult(seed=setup.seed, task="fasten" if to_seat else "drive", success=success,
+                       failure=failure, sim_time_s=rec.time,
+                       wall_time_s=time.perf_counter() - t0, phases=list(rec.phases),
+                       metrics=metrics, signals=sig | {"torque_angle": np.array(out.torque_angle)})
+
+
+def _clamp_metrics(scene, d) -> dict:
+    """Ground truth at the end: the head's bearing load (sum of the bearing contacts' normal
+    forces) and the thread's axial force (the thread plugin's state)."""
+    import mujoco
+
+    m = scene.model
+    load = 0.0
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        names = (m.geom(c.geom1).name, m.geom(c.geom2).name)
+        if any(n.startswith("bearing") for n in names):
+            mujoco.mj_contactForce(m, d, i, f6)
+            load += f6[0]
+    inst = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "thread")
+    st = d.plugin_state[m.plugin_stateadr[inst]:m.plugin_stateadr[inst] + 9]
+    return {"bearing_load_n": float(load), "clamp_force_n": float(st[2]),
+            "thread_contact_radius_m": float(st[7])}
+
+
+TASKS["drive"] = _task_drive

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "screwsim/notation.hpp"
@@ -33,6 +34,7 @@ class ContactFriction {
     u_.resize(nv);
     x_.resize(nv);
     stored_.reserve(64);
+    pairs_.reserve(16);
   }
 
   // mj_passive: add friction forces to qfrc_passive, record the tool's friction wrench.
@@ -41,11 +43,32 @@ class ContactFriction {
     std::fill(state, state + kFrictionStateSize, 0.0);
     const int nv = static_cast<int>(m->nv);
     const double dt = m->opt.timestep;
+    // friction contacts per body pair: their explicit dampers add up on the same bodies, so
+    // each gets its share of the stability budget
+    pairs_.clear();
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
-      if (c.dim != 1 || c.exclude != 0 || c.friction[0] <= 0.0 || c.geom[0] < 0 || c.geom[1] < 0) continue;
+      if (!active(c)) continue;
+      const auto key = body_pair(m, c);
+      bool found = false;
+      for (auto& pc : pairs_) {
+        if (pc.first == key) {
+          ++pc.second;
+          found = true;
+        }
+      }
+      if (!found) pairs_.push_back({key, 1});
+    }
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& c = d->contact[i];
+      if (!active(c)) continue;
       const double fn = stored_normal_force(c);
       if (fn <= 0.0) continue;
+      int share = 1;
+      const auto key = body_pair(m, c);
+      for (const auto& pc : pairs_) {
+        if (pc.first == key) share = pc.second;
+      }
       const double mu = c.friction[0];
       const int b1 = m->geom_bodyid[c.geom[0]], b2 = m->geom_bodyid[c.geom[1]];
       const Vector3 p(c.pos[0], c.pos[1], c.pos[2]);
@@ -70,7 +93,7 @@ class ContactFriction {
       mj_solveM(m, d, x_.data(), u_.data(), 1);
       double w = 0.0;
       for (int k = 0; k < nv; ++k) w += u_[k] * x_[k];
-      const double v_eps = std::max(v_eps_, mu * fn * dt * w / (2.0 * kappa_));
+      const double v_eps = std::max(v_eps_, share * mu * fn * dt * w / (2.0 * kappa_));
       const Vector3 f2 = -mu * fn * vt / std::max(speed, v_eps);
       const Vector3 f1 = -f2;
       const Vector3 zero = Vector3::Zero();
@@ -106,6 +129,14 @@ class ContactFriction {
   void reset() { stored_.clear(); }
 
  private:
+  static bool active(const mjContact& c) {
+    return c.dim == 1 && c.exclude == 0 && c.friction[0] > 0.0 && c.geom[0] >= 0 && c.geom[1] >= 0;
+  }
+  static std::pair<int, int> body_pair(const mjModel* m, const mjContact& c) {
+    const int a = m->geom_bodyid[c.geom[0]], b = m->geom_bodyid[c.geom[1]];
+    return a < b ? std::make_pair(a, b) : std::make_pair(b, a);
+  }
+
   // Normal force of the nearest contact of the same geom pair in the last step (within 2 mm).
   double stored_normal_force(const mjContact& c) const {
     double best = 4e-6, fn = 0.0;  // squared distance limit
@@ -123,6 +154,7 @@ class ContactFriction {
   double v_eps_, kappa_;
   int tool_body_;
   std::vector<StoredContact> stored_;
+  std::vector<std::pair<std::pair<int, int>, int>> pairs_;
   std::vector<mjtNum> jac1_, jac2_, u_, x_;
 };
 

@@ -63,6 +63,19 @@ Runner::Runner(const mjModel* m, mjData* d, double control_period)
                                 std::to_string(dt) + ")");
 }
 
+void Runner::set_timestep(double dt) {
+  if (controller_ != nullptr && outcome_.reason == ExitReason::kRunning)
+    throw std::invalid_argument("the time step cannot change during a phase");
+  if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("timestep must be finite and > 0");
+  const double ratio = control_period_ / dt;
+  const int n = static_cast<int>(std::lround(ratio));
+  if (n < 1 || std::abs(ratio - n) > 1e-9 * ratio)
+    throw std::invalid_argument("control_period (" + std::to_string(control_period_) +
+                                ") must be an integer multiple of the timestep (" + std::to_string(dt) + ")");
+  const_cast<mjModel*>(m_)->opt.timestep = dt;
+  substeps_ = n;
+}
+
 PhaseOutcome Runner::run(Controller& controller, const std::vector<Monitor*>& monitors,
                          const PhaseOptions& options) {
   begin(controller, monitors, options);

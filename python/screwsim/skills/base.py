@@ -32,12 +32,15 @@ class Knowledge:
         axis: unit screw axis in {w}, pointing out of the hole (3,) (the substrate is known).
         screw: nominal geometry of the screw (head radius, slot width and depth, pitch).
         tool: the screwdriver's geometry (blade width, thickness, edge radius).
+        substrate: a point of the substrate's top face in {w} (3,), m (the part is known);
+            None if not needed.
     """
 
     head_estimate: np.ndarray
     axis: np.ndarray
     screw: ScrewSpec
     tool: ToolSpec
+    substrate: np.ndarray | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "head_estimate", v.vector("head_estimate", self.head_estimate, 3))
@@ -46,6 +49,8 @@ class Knowledge:
         if not abs(n - 1.0) < 1e-6:
             raise ValueError(f"axis must be a unit vector, got norm {n}")
         object.__setattr__(self, "axis", a / n)
+        if self.substrate is not None:
+            object.__setattr__(self, "substrate", v.vector("substrate", self.substrate, 3))
 
     @property
     def corner(self) -> np.ndarray:

@@ -172,8 +172,9 @@ class Mounter:
         speed = self.p.rotate_speed if speed is None else speed
         axis_F = frame.R_WF.T @ axis_W
         return self.rec.run(C.Phase(frame=frame, modes=modes, force=self.fn,
-                                    motion=C.Motion.rotation(axis=axis_F, angle=angle,
-                                                             speed=speed, blend=0.05),
+                                    motion=C.Motion.rotation(
+                                        axis=axis_F, angle=angle, speed=speed,
+                                        blend=min(0.05, abs(angle) / speed)),
                                     monitors=monitors, duration=abs(angle) / speed + 0.15,
                                     label=label, **phase_kw), control_point=control_point)
 
@@ -238,7 +239,8 @@ class Mounter:
         dist = float(np.linalg.norm(step))
         if dist > 1e-5:
             self.rec.run(C.Phase(frame=f, motion=C.Motion.line(
-                direction=f.R_WF.T @ step, distance=dist, speed=0.01, blend=0.05),
+                direction=f.R_WF.T @ step, distance=dist, speed=0.01,
+                blend=min(0.05, dist / 0.01)),
                 duration=dist / 0.01 + 0.25, label="move"))
         # settle on the pose with fresh integrals (the move's tracking lag would carry over)
         self.rec.run(C.Phase(frame=f, motion=C.Motion.hold(), duration=0.2, label="hold",

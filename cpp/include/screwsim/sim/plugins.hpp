@@ -13,8 +13,9 @@
 //   and -f on geom 1's body (f_n: the contact's normal force of the previous physics step,
 //   stored in `advance`). The force is explicit, so near zero slip it is a viscous damper of
 //   slope mu f_n / v_eps; v_eps is raised where needed to keep that damper stable on the
-//   lighter body: v_eps >= mu f_n dt w / (2 kappa), w the inverse effective mass of the
-//   contact's relative motion along v_t.
+//   lighter body: v_eps >= n mu f_n dt w / (2 kappa), w the inverse effective mass of the
+//   contact's relative motion along v_t and n the number of friction contacts between the
+//   same two bodies (their dampers add up).
 //   Config: "velocity_eps" (m/s, default 1e-4), "stability" (kappa in (0, 1], default 0.5),
 //   "tool_body" (default "screwdriver").
 //   State (6): the friction wrench applied to the tool body in {w}, [f; tau about the body's

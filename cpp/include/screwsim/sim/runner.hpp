@@ -87,6 +87,9 @@ class Runner {
 
   MujocoAdapter& adapter() { return adapter_; }
   int substeps() const { return substeps_; }
+  // Change the physics time step between phases (the model's opt.timestep): control_period
+  // must be an integer multiple of it. Throws std::invalid_argument otherwise, or mid-phase.
+  void set_timestep(double dt);
   double control_period() const { return control_period_; }
 
   void clear_force_sources() { sources_.clear(); }

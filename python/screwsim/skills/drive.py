@@ -1,0 +1,336 @@
+"""Driving the screw (paper III-B, III-C, IV-A): torquing strokes, the ratchet, run to seat.
+
+From the F/T signal, the arm's kinematics and the nominal geometry only (see :mod:`.base`).
+
+One **stroke** turns the screw about the hole's axis under position control (theta(t) = w t),
+with admittance (paper III-B: M_o, K_d, K_s) on the four tangential axes (the two translations
+across the axis and the two tilts) driven by the F/T wrench, so the tool yields to the screw
+instead of forcing it off the hole's axis, the axial force held at ``axial_force`` (force
+servo, its reference slaved to the rotation by the pitch: eq. 4) and null-space joint-limit
+avoidance on (III-C). A stroke ends when it has turned its planned angle or when
+a joint comes within ``joint_margin`` of a limit.
+
+The **ratchet** (IV-A): lift the blade clear of the slot, turn the wrist back by pi (the slot
+is symmetric, so after any multiple of pi the blade lines up with it again: the drive's
+orientation is known), lower the blade back in, press and turn until the torque is felt. The
+first stroke is planned so that every later one can use a full pi of joint 7's range (the
+paper used 4 pi / 5).
+
+**Run to seat**: the head's seating is seen in the torque–angle signal: the running torque
+(thread friction) is a few mN m; when the head meets the substrate the bearing friction
+joins it and, once the thread's free play is taken up, the clamp load makes the torque climb
+steeply. Past ``snug_torque`` the screw is snug; the skill then turns slowly to
+``target_torque`` and stops. Because the clamped screw's axial mode is the thread's stiffness
+at the clamp load, the physics step is refined to ``fine_timestep`` once the head is within
+``fine_gap`` of the substrate (the skill knows the substrate's plane and the screw's nominal
+head height).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _validate as v
+from .. import control as C
+from .._native import core as _core
+from .base import Knowledge, Recorder, SkillAbort
+
+
+@dataclass(frozen=True)
+class DriveParams:
+    """Parameters of the driving skill (SI units).
+
+    Attributes:
+        axial_force: force pressing the blade along the screw axis while torquing (N); paper 5.
+        speed: rotation speed of a stroke (rad/s).
+        stroke: the longest stroke (rad); after the first, strokes are pi: the wrist turns back
+            by pi between them.
+        joint_margin: a stroke ends when a joint comes this close to a limit (rad).
+        lift: how far the blade is lifted out of the slot between strokes (m, above its floor).
+        reset_speed: speed of the wrist's return (rad/s).
+        admittance: the tangential axes' admittance (paper III-B: M_o 10, K_d 4000, K_s 100).
+        force_gains: the axial force servo's gains. The axial damping kv (1/s) must be well
+            above the library's default 20: pressed on the screw, the arm's ~7 kg along the
+            axis sits on the thread's ~1e6 N/m, a 60 Hz mode that kv = 20 leaves ringing
+            between 0 and 95 N (measured); kv 100, ki 5 hold 5 N within ~1 % (seen signal).
+        seat_torque: axial torque that confirms the blade is back in the slot (N m).
+        snug_torque: axial torque past which the head is seated and the screw snug (N m).
+        target_torque: final tightening torque (N m): 0.5 N m, a firm tightening by hand for a
+            slotted M10 cheese head with a screwdriver (the clamp load, ~250 N, stays well
+            inside the thread model's 761 N).
+        tighten_speed: rotation speed from snug to the target torque (rad/s).
+        fine_timestep: physics step for seating and the final tightening (s).
+        fine_gap: refine the step when the head is this close to the substrate (m).
+        max_strokes: give up after this many strokes (a jammed screw).
+    """
+
+    axial_force: float = 5.0
+    speed: float = 3.0
+    stroke: float = 5.5
+    joint_margin: float = 0.15
+    lift: float = 1.0e-3
+    reset_speed: float = 5.0
+    admittance: C.AdmittanceGains = field(default_factory=C.AdmittanceGains)
+    force_gains: C.ForceGains = field(default_factory=lambda: C.ForceGains(ki=5.0, kv=100.0))
+    seat_torque: float = 1.0e-3
+    snug_torque: float = 0.03
+    target_torque: float = 0.5
+    tighten_speed: float = 0.3
+    fine_timestep: float = 2.5e-4
+    fine_gap: float = 0.6e-3
+    max_strokes: int = 30
+
+    def __post_init__(self):
+        for name in ("axial_force", "speed", "stroke", "joint_margin", "lift", "reset_speed",
+                     "seat_torque", "snug_torque", "target_torque", "tighten_speed",
+                     "fine_timestep", "fine_gap"):
+            v.positive(name, getattr(self, name))
+        v.integer("max_strokes", self.max_strokes, low=1, high=1000)
+        if not self.snug_torque < self.target_torque:
+            raise ValueError(f"snug_torque must be below target_torque={self.target_torque}, "
+                             f"got {self.snug_torque}")
+        if not isinstance(self.admittance, C.AdmittanceGains):
+            raise TypeError("admittance must be a screwsim.control.AdmittanceGains")
+        if not isinstance(self.force_gains, C.ForceGains):
+            raise TypeError("force_gains must be a screwsim.control.ForceGains")
+
+
+@dataclass
+class DriveOutcome:
+    """What the skill measured while driving (its own signals, not ground truth)."""
+
+    strokes: int = 0
+    iterations: int = 0               # completed stroke + disengage + reset + reinsert cycles
+    iteration_times: list = field(default_factory=list)  # simulated s per iteration
+    turned: float = 0.0               # total rotation of the tool while engaged (rad)
+    snug: bool = False
+    seated: bool = False              # the target torque was reached after snug
+    final_torque: float = 0.0         # N m, the last stroke's final axial torque
+    torque_angle: list = field(default_factory=list)  # (angle rad, torque N m) samples
+    events: list = field(default_factory=list)
+
+
+def _rotz_about(axis: np.ndarray, angle: float) -> np.ndarray:
+    return _core.rotation_exp(np.asarray(axis, float) * angle)
+
+
+class Driver:
+    """Runs the driving skill on a :class:`~.base.Recorder`; the blade starts in the slot,
+    upright (after mounting, or set up so)."""
+
+    def __init__(self, rec: Recorder, kn: Knowledge, params: DriveParams | None = None):
+        self.rec, self.kn = rec, kn
+        self.p = DriveParams() if params is None else params
+        self.out = DriveOutcome()
+        self.n = kn.axis
+        self.fine = False
+        # {h} as the skill knows it: on the estimated axis, z into the hole
+        self.h = C.TaskFrame.from_axes(x=kn.horizontal(np.array([1.0, 0.0, 0.0])), z=-self.n,
+                                       origin=kn.head_estimate, name="h")
+        self._angle = 0.0
+
+    def note(self, what: str) -> None:
+        self.out.events.append((self.rec.phases[-1].name if self.rec.phases else "", what))
+
+    # -- geometry the skill knows -------------------------------------------------------------
+    def head_gap(self) -> float:
+        """How far the head's underside is above the substrate, from the blade's depth: the
+        blade sits on the slot floor, slot_depth below the head's top, and the head seats
+        head_height above the substrate (the substrate's plane is known)."""
+        sc = self.kn.screw
+        tip_height = (self.rec.position - self.substrate_point) @ self.n
+        return tip_height - (sc.head_height - sc.slot_depth)
+
+    @property
+    def substrate_point(self) -> np.ndarray:
+        if self.kn.substrate is None:
+            raise ValueError("the driving skill needs Knowledge.substrate (the part's plane)")
+        return self.kn.substrate
+
+    def q7(self) -> float:
+        return float(self.rec.last.log.q[-1, 6])
+
+    # -- phases ---------------------------------------------------------------------------
+    def torque_phase(self, angle: float, speed: float, *, label: str, monitors=()):
+        """Turn by ``angle`` about the hole's axis (tightening: > 0 about h_z) pressing
+        ``axial_force``, the tangential axes in admittance."""
+        p = self.p
+        modes = ("admittance", "admittance", "force", "admittance", "admittance", "position")
+        ph = C.Phase(frame=self.h, modes=modes, force=(0, 0, p.axial_force, 0, 0, 0),
+                     force_ramp=0.05, admittance=p.admittance, force_gains=p.force_gains,
+                     motion=C.Motion.rotation(axis=(0, 0, 1), angle=angle, speed=speed,
+                                              blend=min(0.1, 0.4 * abs(angle) / speed)),
+                     screw_pitch=self.kn.screw.pitch, monitors=monitors,
+                     duration=abs(angle) / speed + 0.2, label=label)
+        return self.rec.run(ph, control_point=np.zeros(3))
+
+    def record_torque(self, res) -> float:
+        """Append the stroke's torque–angle samples; returns the angle turned (rad)."""
+        lg = res.log
+        R = lg.R_WP()
+        yaw = np.unwrap(np.arctan2(R[:, 1, 0], R[:, 0, 0]))
+        turned = -(yaw - yaw[0])         # clockwise seen from the head is tightening
+        tau = lg.F_ext_P_W[:, 5]        # the reaction about world z
+        for a, t in zip(turned[::10], tau[::10]):
+            self.out.torque_angle.append((self._angle + a, t))
+        self._angle += turned[-1]
+        self.out.turned = self._angle
+        return float(turned[-1])
+
+    def stroke(self, angle: float):
+        """One stroke; returns (result, reason): 'done', 'joint' or 'snug'."""
+        p = self.p
+        near = _core.JointLimitMonitor(label="joint_near", margin=p.joint_margin)
+        snug = C.wrench_above(5, p.snug_torque, label="snug", hold_ticks=20)
+        r = self.torque_phase(angle, p.speed, label="stroke", monitors=(near, snug))
+        self.record_torque(r)
+        self.out.strokes += 1
+        label = r.outcome.label
+        return r, {"joint_near": "joint", "snug": "snug"}.get(label, "done")
+
+    def disengage(self) -> None:
+        p, sc = self.p, self.kn.screw
+        # the blade's yaw now is the slot's: the wrist returns to it, turned back by pi; and the
+        # blade is on the slot floor
+        self._slot_R = self.rec.rotation
+        self._slot_p = self.rec.position
+        self._floor_depth = self.kn.depth(self.rec.position)
+        up = sc.slot_depth + p.lift
+        self.rec.run(C.Phase(frame=self.h, motion=C.Motion.line(
+            direction=(0, 0, -1), distance=up, speed=0.02, blend=0.05),
+            duration=up / 0.02 + 0.1, label="disengage"))
+
+    def reset(self, angle: float) -> None:
+        """Turn the wrist back (counter-clockwise seen from the head) to the slot's yaw at the
+        end of the stroke less ``angle`` (a multiple of pi): the blade lines up with the slot."""
+        R_goal = _rotz_about(self.n, angle) @ self._slot_R
+        # the turn of `angle` about n (a log of a half turn is ambiguous in sign), plus the
+        # small correction for what the wrist drifted while lifting
+        R_now = self.rec.rotation
+        correction = _core.rotation_log(R_goal @ (_rotz_about(self.n, angle) @ R_now).T)
+        rv = angle * self.n + correction
+        ang = float(np.linalg.norm(rv))
+        if ang < 1e-4:
+            return
+        axis_F = self.h.R_WF.T @ (rv / ang)
+        self.rec.run(C.Phase(frame=self.h, motion=C.Motion.rotation(
+            axis=axis_F, angle=ang, speed=self.p.reset_speed,
+            blend=min(0.1, ang / self.p.reset_speed)),
+            duration=ang / self.p.reset_speed + 0.2, label="reset", reset_integrals=True))
+        # settle exactly on the goal, straight above where the blade left the slot, with fresh
+        # integrals (the turn's tracking lag would carry over)
+        sc = self.kn.screw
+        p0 = self._slot_p + (sc.slot_depth + self.p.lift) * self.n
+        start = (self.h.R_WF.T @ (p0 - self.h.p_WF), self.h.R_WF.T @ R_goal)
+        self.rec.run(C.Phase(frame=self.h, motion=C.Motion(start=start), duration=0.25,
+                             label="settle", reset_integrals=True))
+
+    def reinsert(self) -> None:
+        p, sc = self.p, self.kn.screw
+        down = sc.slot_depth + p.lift + 0.5e-3
+        contact = C.wrench_above(2, 0.5, label="contact", hold_ticks=3)
+        r = self.rec.run(C.Phase(frame=self.h, motion=C.Motion.line(
+            direction=(0, 0, 1), distance=down, speed=0.01, blend=0.05),
+            monitors=(contact,), duration=down / 0.01 + 0.2, label="reinsert",
+            reset_integrals=True))
+        if r.outcome.label != "contact":
+            raise SkillAbort("lost_slot", "the blade found nothing on the way back in")
+        # down in the slot when it met the floor: about where the floor was at the stroke's end
+        # (the screw has not turned since); on the head's top 2.5 mm higher, the wrist's
+        # return having left it a few degrees off the slot: press and turn a little both ways
+        # (compliant across) until the blade drops in
+        floor = self._floor_depth - 0.5 * sc.slot_depth
+        modes = ("impedance", "impedance", "force", "position", "position", "position")
+        for angle in (0.08, -0.16, 0.24, -0.32):
+            if self.kn.depth(self.rec.position) > floor:
+                break
+            drop = _core.TravelMonitor(label="dropped", direction=-self.n,
+                                       distance=floor - self.kn.depth(self.rec.position))
+            self.rec.run(C.Phase(frame=self.h, modes=modes, force=(0, 0, 1.0, 0, 0, 0),
+                                 impedance=C.ImpedanceGains(k_s=1000.0),
+                                 motion=C.Motion.rotation(axis=(0, 0, 1), angle=angle,
+                                                          speed=0.3, blend=0.05),
+                                 monitors=(drop,), duration=abs(angle) / 0.3 + 0.15,
+                                 label="realign"))
+        else:
+            if self.kn.depth(self.rec.position) <= floor:
+                raise SkillAbort("lost_slot", "the blade did not find the slot again")
+        # press, and turn until the blade is against the walls (the torque is felt)
+        felt = C.wrench_above(5, p.seat_torque, label="torque", hold_ticks=5)
+        r = self.torque_phase(0.3, 0.2, label="engage", monitors=(felt,))
+        self.record_torque(r)
+        if r.outcome.label != "torque":
+            raise SkillAbort("lost_slot", "no torque after reinserting the blade")
+
+    def refine(self) -> None:
+        if not self.fine:
+            self.rec.runner.set_timestep(self.p.fine_timestep)
+            self.fine = True
+            self.note(f"head {self.head_gap() * 1e3:.2f} mm from seating: physics step "
+                      f"{self.p.fine_timestep * 1e3:g} ms")
+
+    def tighten(self) -> None:
+        """From snug to the target torque, slowly, with the ratchet if the wrist runs out."""
+        p = self.p
+        target = C.wrench_above(5, p.target_torque, label="target", hold_ticks=10)
+        near = _core.JointLimitMonitor(label="joint_near", margin=p.joint_margin)
+        for _ in range(p.max_strokes):
+            r = self.torque_phase(2 * math.pi, p.tighten_speed, label="tighten",
+                                  monitors=(target, near))
+            self.record_torque(r)
+            self.out.final_torque = float(r.log.F_ext_P_W[-10:, 5].mean())
+            if r.outcome.label == "target":
+                self.out.seated = True
+                self.note(f"target torque {p.target_torque} N m reached")
+                return
+            if r.outcome.label == "joint_near":
+                self.ratchet(math.pi)
+                continue
+            raise SkillAbort("jam", "the target torque was not reached")
+        raise SkillAbort("timeout", "too many tightening strokes")
+
+    def ratchet(self, back: float) -> None:
+        self.disengage()
+        self.reset(back)
+        self.reinsert()
+
+    # -- the whole skill ------------------------------------------------------------------
+    def run(self, *, iterations: int | None = None, to_seat: bool = False) -> DriveOutcome:
+        """``iterations`` strokes (each with its ratchet), and/or run to seat."""
+        p = self.p
+        q7_max = 3.05433 - p.joint_margin
+        t_iter = self.rec.time
+        k = 0
+        while True:
+            if self.fine is False and to_seat and self.head_gap() < p.fine_gap:
+                self.refine()
+            # plan the stroke: up to the wrist's room, and on the first one leave exactly pi
+            room = q7_max - self.q7()
+            angle = min(p.stroke, room) if k == 0 else min(math.pi, room)
+            if angle < 0.3:
+                raise SkillAbort("joint_limit", f"no room for a stroke (j7 {self.q7():.2f})")
+            r, why = self.stroke(angle)
+            if why == "snug":
+                self.out.snug = True
+                self.note(f"snug at {self.out.turned:.2f} rad")
+                self.refine()
+                self.tighten()
+                return self.out
+            turned_j7 = self.q7() - (q7_max - room)
+            k += 1
+            if iterations is not None and k >= iterations and not to_seat:
+                # the last iteration still disengages, resets and reinserts (paper IV-A)
+                self.ratchet(math.pi if turned_j7 >= math.pi - 0.2 else 0.0)
+                self.out.iterations += 1
+                self.out.iteration_times.append(self.rec.time - t_iter)
+                return self.out
+            if self.out.strokes >= p.max_strokes:
+                raise SkillAbort("timeout", "too many strokes")
+            back = math.pi if self.q7() - math.pi > -q7_max else 0.0
+            self.ratchet(back)
+            self.out.iterations += 1
+            self.out.iteration_times.append(self.rec.time - t_iter)
+            t_iter = self.rec.time
