@@ -337,9 +337,10 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     joint = screw.add_freejoint(name="screw_free")
     # thread friction is dry friction on this joint (screwsim.thread sets its capacity)
     joint.solref_friction = [2.0 * cfg.timestep, 1.0]
-    # impedance near 1: a stuck screw creeps at tau / (1 - d) ~ nothing (default d = 0.9 lets a
-    # screw held only by its own weight turn ~3 mrad/s)
-    joint.solimp_friction = [0.99, 0.99, 0.001, 0.5, 2.0]
+    # impedance near 1, so the soft constraint behaves as Coulomb friction: with MuJoCo's
+    # default 0.9 a screw held by its own weight creeps ~3 mrad/s, and at 0.99 a driven,
+    # clamped screw feels a third of the capacity (measured: docs/MODEL.md)
+    joint.solimp_friction = [0.999, 0.999, 0.001, 0.5, 2.0]
     spec.activate_plugin(_core.THREAD_PLUGIN)
     hole = cfg.hole_scale
     plugin = spec.add_plugin(name="thread", plugin_name=_core.THREAD_PLUGIN, active=True)
@@ -396,8 +397,11 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                            pos=[r_b * math.cos(a), r_b * math.sin(a), sc.length + r_sph],
                            density=0.0, rgba=[0.4, 0.4, 0.4, 1], group=3)
         g.contype, g.conaffinity = _BEARING, 0
-        # MuJoCo's implicit friction here: the bearing must stick under the clamp load
+        # MuJoCo's implicit friction here: the bearing must stick under the clamp load; the
+        # higher priority makes the contact take the bearing's friction, not the substrate's
+        # (MuJoCo otherwise takes the larger of the two)
         _contact(g, cfg, cfg.bearing_friction, condim=3)
+        g.priority = 1
     screw.add_site(name="screw_head", pos=[0, 0, z_axis_len], size=[0.0005, 0, 0], group=4)
 
 

@@ -78,7 +78,7 @@ class DriveParams:
     seat_torque: float = 1.0e-3
     snug_torque: float = 0.03
     target_torque: float = 0.5
-    tighten_speed: float = 0.3
+    tighten_speed: float = 0.6
     fine_timestep: float = 2.5e-4
     fine_gap: float = 0.6e-3
     max_strokes: int = 30
