@@ -11,6 +11,13 @@ disc (default radius 1 mm) in the head plane. Everything random comes from one
 
 Tasks: ``"hold"`` (hold the tool above the estimated head and read the F/T sensor; a smoke
 test of the whole stack). The skills add ``"mount"``, ``"drive"`` and ``"fasten"``.
+
+Recorded states (for videos and the viewer, :mod:`screwsim.video`): every task accepts the
+option ``record_states`` (an int N >= 1 of control ticks, or None, the default: off). With it,
+the task logs its phases every ``gcd(N, its usual log period)`` ticks, keeps its ``signals`` as
+without recording (identical arrays) and sets ``TrialResult.states`` to a :class:`TrialStates`:
+the full ``qpos`` every N ticks of each phase, its time and the phase's name, built with
+:func:`states_from_phases`. Recording never changes the physics.
 """
 
 from __future__ import annotations
@@ -88,6 +95,68 @@ class PhaseRecord:
     label: str
 
 
+@dataclass(frozen=True)
+class TrialStates:
+    """States recorded during a trial, to replay it (video, viewer).
+
+    Attributes:
+        scene: the trial's scene (the seed's head position and drive angle included), to
+            rebuild the model the states belong to.
+        time: (n,) simulated time of each state (s), non-decreasing.
+        qpos: (n, nq) the model's qpos at those times (arm joints, then the screw's free
+            joint: position in {w}, quaternion w x y z).
+        phase: (n,) name of the phase each state belongs to.
+    """
+
+    scene: SceneConfig
+    time: np.ndarray
+    qpos: np.ndarray
+    phase: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+def _qpos_from_log(model, log) -> np.ndarray:
+    """(rows, nq) qpos from a phase log's arm joints and ground-truth screw pose."""
+    qpos = np.zeros((len(log), model.nq))
+    for i in range(7):
+        qpos[:, model.joint(f"j{i + 1}").qposadr[0]] = log.q[:, i]
+    a = model.joint("screw_free").qposadr[0]
+    qpos[:, a:a + 3] = log.screw_position
+    qpos[:, a + 3:a + 7] = log.screw_quat
+    return qpos
+
+
+def _log_rows(rows: int, logged_every: int, keep_every: int) -> np.ndarray:
+    """Indices of the rows of a log taken every ``logged_every`` ticks that fall on multiples
+    of ``keep_every`` ticks, and the last row (the state the phase ended in)."""
+    step = keep_every // logged_every
+    idx = np.arange(0, rows, step)
+    if rows and idx[-1] != rows - 1:
+        idx = np.append(idx, rows - 1)
+    return idx
+
+
+def states_from_phases(scene, phases, every: int, logged_every: int) -> TrialStates:
+    """The :class:`TrialStates` of a trial from its phases' logs.
+
+    Args:
+        scene: the trial's :class:`~screwsim.Scene`.
+        phases: (name, :class:`~screwsim.sim.PhaseResult`) pairs in the order they ran.
+        every: keep one state every this many control ticks (a multiple of ``logged_every``).
+        logged_every: the ``log_every`` the phases ran with.
+    """
+    times, qpos, names = [], [], []
+    for name, res in phases:
+        idx = _log_rows(len(res.log), logged_every, every)
+        times.append(res.log.time[idx])
+        qpos.append(_qpos_from_log(scene.model, res.log)[idx])
+        names += [name] * len(idx)
+    return TrialStates(scene=scene.config, time=np.concatenate(times),
+                       qpos=np.concatenate(qpos), phase=tuple(names))
+
+
 @dataclass
 class TrialResult:
     """Outcome of one trial.
@@ -108,6 +177,7 @@ class TrialResult:
     phases: list[PhaseRecord] = field(default_factory=list)
     metrics: dict[str, float] = field(default_factory=dict)
     signals: dict[str, np.ndarray] = field(default_factory=dict)
+    states: TrialStates | None = None  # with the task option record_states (see the module)
 
     def row(self) -> dict:
         """The scalar fields and metrics, for one row of a table."""
@@ -118,7 +188,8 @@ class TrialResult:
         return out
 
 
-def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
+def _task_hold(setup: TrialSetup, *, duration: float = 0.5,
+               record_states: int | None = None) -> TrialResult:
     """Hold the tool 20 mm above the estimated head centre and read the F/T sensor."""
     from . import _core
     from .kinematics import solve_ik, tool_down
@@ -130,9 +201,19 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
     p = setup.head_estimate + [0.0, 0.0, 0.02]
     R = tool_down(tilt=scene.config.tilt)
     sim.reset(solve_ik(scene.model, p, R))
-    res = sim.run(_core.PoseHoldController(p_ref=p, R_ref=R), duration=duration, log_every=10)
+    signal_every = 10
+    log_every = signal_every
+    if record_states is not None:
+        record_states = v.integer("record_states", record_states, low=1)
+        log_every = math.gcd(signal_every, record_states)
+    res = sim.run(_core.PoseHoldController(p_ref=p, R_ref=R), duration=duration,
+                  log_every=log_every)
     log = res.log
+    if log_every != signal_every:  # the signals as logged every 10 ticks
+        log = type(log)(log.data[_log_rows(len(log), log_every, signal_every)])
     F = log.F_ext_A
+    states = None if record_states is None else \
+        states_from_phases(scene, [("hold", res)], record_states, log_every)
     return TrialResult(
         seed=setup.seed, task="hold", success=not res.diverged,
         failure="diverged" if res.diverged else None, sim_time_s=res.t_end,
@@ -141,6 +222,7 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
         metrics={"tip_drift_m": float(np.linalg.norm(log.p_WP - p, axis=1).max()),
                  "force_norm_max_n": float(np.linalg.norm(F[:, :3], axis=1).max())},
         signals={"time": log.time, "wrench": F, "tip_position": log.p_WP, "q": log.q},
+        states=states,
     )
 
 
