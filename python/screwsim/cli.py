@@ -1,19 +1,528 @@
 """The ``screwsim`` command line.
 
-    screwsim hold [--seconds 2] [--plot hold.png]   hold the tool above the screw, print the F/T
+    screwsim trial --seed 3 --task hold [--plot t.png] [--video t.mp4]   one trial, summarized
+    screwsim paper [--trials 20] [--workers 2]     the paper's protocol: paper's figures vs ours
+    screwsim sweep CONFIG.toml [--scheduler tcp://HOST:PORT]     a sweep into a Parquet dataset
+    screwsim bench [--quick]                       speed, each beside a bare mj_step
+    screwsim view --seed 3 [--task hold]           replay a trial in MuJoCo's viewer
+    screwsim hold [--seconds 2] [--plot hold.png]  hold the tool above the screw, print the F/T
 
-Exit codes: 0 success, 1 the run failed (e.g. diverged), 2 bad usage or input.
+``trial``, ``paper`` and ``view`` take the configuration as ``--config FILE.toml`` (keys of
+:mod:`screwsim.config`) and/or ``--set KEY=VALUE`` (repeatable, applied after the file).
+
+Exit codes: 0 success, 1 the run failed (a trial failed or raised, a task is missing, no
+display), 2 bad usage or input (unknown option or key, malformed TOML, wrong type, value out
+of range); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
+import platform
 import sys
 import time
 
 import numpy as np
 
+# -- the metrics `screwsim paper` reads from the mount and drive tasks' rows --------------------
+# (the skills' TrialResult.metrics must use these names; a missing column prints "n/a")
+PAPER_TASKS = ("mount", "drive")
 
+
+class UsageError(Exception):
+    """Bad input from the user (exit code 2)."""
+
+
+# -- helpers ----------------------------------------------------------------------------------
+def _config_from_args(args):
+    from .config import TrialConfig, load_config, parse_assignment
+
+    cfg = load_config(args.config) if getattr(args, "config", None) else TrialConfig()
+    changes = dict(parse_assignment(s) for s in getattr(args, "set", None) or [])
+    if getattr(args, "task", None) is not None:
+        changes["task"] = args.task
+    return cfg.with_changes(changes) if changes else cfg
+
+
+def _fmt(x) -> str:
+    if isinstance(x, bool | np.bool_):
+        return "yes" if x else "no"
+    if isinstance(x, int | np.integer):
+        return str(int(x))
+    if isinstance(x, float | np.floating):
+        if not math.isfinite(x):
+            return str(x)
+        return f"{x:.4g}" if x == 0 or 1e-3 <= abs(x) < 1e5 else f"{x:.3e}"
+    return str(x)
+
+
+def _table(rows: list[list[str]], header: list[str] | None = None, indent: str = "  ") -> str:
+    allrows = ([header] if header else []) + rows
+    widths = [max(len(r[i]) for r in allrows) for i in range(len(allrows[0]))]
+    lines = []
+    for j, r in enumerate(allrows):
+        lines.append(indent + "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+        if header and j == 0:
+            lines.append(indent + "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def plot_trial(result, *, title: str | None = None):
+    """A figure of a trial's signals against time, one panel per signal, phases marked.
+
+    Every entry of ``result.signals`` other than ``"time"`` with a first dimension equal to
+    ``signals["time"]`` is drawn (columns as lines); phase starts are vertical lines.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sig = result.signals
+    t = np.asarray(sig.get("time", []))
+    names = [k for k, a in sig.items()
+             if k != "time" and np.ndim(a) in (1, 2) and len(a) == len(t) and len(t)]
+    fig, axes = plt.subplots(max(len(names), 1), 1, sharex=True,
+                             figsize=(8, 1.0 + 1.8 * max(len(names), 1)), squeeze=False)
+    for ax, name in zip(axes[:, 0], names):
+        a = np.asarray(sig[name])
+        a = a[:, None] if a.ndim == 1 else a
+        for j in range(a.shape[1]):
+            ax.plot(t, a[:, j], lw=1, label=f"{name}[{j}]" if a.shape[1] > 1 else name)
+        ax.set_ylabel(name, fontsize=8)
+        if a.shape[1] <= 8:
+            ax.legend(fontsize=6, loc="upper right", ncol=min(a.shape[1], 4))
+        for ph in result.phases:
+            ax.axvline(ph.t_start, color="0.6", lw=0.6, ls="--")
+    for ph in result.phases:
+        axes[0, 0].annotate(ph.name, (ph.t_start, 1.0), xycoords=("data", "axes fraction"),
+                            fontsize=7, va="bottom")
+    axes[-1, 0].set_xlabel("simulated time (s)")
+    fig.suptitle(title or f"{result.task}, seed {result.seed}", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _print_result(cfg, result) -> None:
+    from .config import trial_key
+    from .trial import draw_setup
+
+    setup = draw_setup(result.seed, cfg.protocol, cfg.scene)
+    head = np.asarray(setup.scene.head_position)
+    err = np.linalg.norm(setup.head_estimate - head)
+    status = "success" if result.success else f"FAILED: {result.failure}"
+    speed = result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else float("inf")
+    print(f"screwsim trial: task {result.task}, seed {result.seed}   "
+          f"(trial {trial_key(cfg, result.seed)}, config {cfg.key()})")
+    print(f"  screw       {cfg.scene.screw.name}, pitch {cfg.scene.screw.pitch * 1e3:g} mm; "
+          f"thread k {cfg.scene.thread_stiffness:.3g} N/m^3, mu {cfg.scene.thread_friction:g}")
+    print(f"  drawn       head at {np.array2string(head, precision=4)} m, drive angle "
+          f"{setup.scene.drive_angle:.4f} rad, estimate off by {err * 1e3:.3f} mm")
+    rows = [[p.name, f"{p.t_start:.3f}", f"{p.t_end:.3f}", p.reason, p.label]
+            for p in result.phases]
+    if rows:
+        print("  phases")
+        print(_table(rows, ["name", "start s", "end s", "ended by", "label"], indent="    "))
+    print(f"  outcome     {status}")
+    if result.metrics:
+        print("  metrics")
+        print(_table([[k, _fmt(v)] for k, v in result.metrics.items()], indent="    "))
+    print(f"  time        {result.sim_time_s:.3f} s simulated in {result.wall_time_s:.3f} s "
+          f"wall: {speed:.1f}x real time")
+
+
+# -- commands ---------------------------------------------------------------------------------
+def _cmd_trial(args) -> int:
+    from .config import run_config
+
+    cfg = _config_from_args(args)
+    record = None
+    if args.video:
+        record = max(1, round(1.0 / (args.fps * cfg.scene.control_period)))
+    result = run_config(cfg, seed=args.seed, record_states=record)
+    _print_result(cfg, result)
+    if args.plot:
+        fig = plot_trial(result)
+        fig.savefig(args.plot, dpi=110)
+        print(f"  plot        {args.plot}")
+    if args.video:
+        from .video import write_video
+
+        if result.states is None:
+            print(f"screwsim trial: error: task {cfg.task!r} did not record states "
+                  "(record_states is not supported by it)", file=sys.stderr)
+            return 1
+        info = write_video(result.states, args.video, camera=args.camera,
+                           title=f"{result.task}, seed {result.seed}", progress=None)
+        print(f"  video       {info.path} ({info.frames} frames, {info.fps:.1f} fps, "
+              f"{info.width}x{info.height}, camera {args.camera})")
+    return 0 if result.success else 1
+
+
+def _cmd_paper(args) -> int:
+    from .trial import TASKS
+
+    missing = [t for t in PAPER_TASKS if t not in TASKS]
+    if missing:
+        print("screwsim paper: cannot run the paper's protocol: the task(s) "
+              f"{', '.join(repr(t) for t in missing)} are not registered in "
+              f"screwsim.trial.TASKS (available: {', '.join(sorted(TASKS))}). The mounting and "
+              "driving skills register them; nothing was run.", file=sys.stderr)
+        return 1
+    from .config import run_configs
+
+    cfg = _config_from_args(args)
+    seeds = range(args.trials)
+    t0 = time.perf_counter()
+    frames = {}
+    for task in PAPER_TASKS:
+        print(f"running {args.trials} {task} trials on {args.workers} worker(s) ...", flush=True)
+        frames[task] = run_configs(cfg.with_changes({"task": task}), seeds,
+                                   workers=args.workers, progress=sys.stderr.isatty())
+    wall = time.perf_counter() - t0
+    print(paper_report(frames["mount"], frames["drive"], wall=wall, workers=args.workers))
+    return 0
+
+
+def _col(df, name):
+    return df[name] if name in df.columns else None
+
+
+def _count(df, name) -> str | None:
+    c = _col(df, name)
+    return None if c is None else f"{int(c.astype(bool).sum())}/{len(df)}"
+
+
+def _median_range(df, name, unit="s") -> str | None:
+    c = _col(df, name)
+    if c is None or c.dropna().empty:
+        return None
+    c = c.dropna()
+    return f"median {c.median():.3g} {unit} ({c.min():.3g}-{c.max():.3g})"
+
+
+def _band(df, lo, hi, unit="N") -> str | None:
+    a, b = _col(df, lo), _col(df, hi)
+    if a is None or b is None:
+        return None
+    return f"[{a.min():.4g}, {b.max():.4g}] {unit} over all trials"
+
+
+# rows of SPEC's "targets" table: (metric, paper, our target, how to read ours from the rows)
+PAPER_ROWS = [
+    ("drive found (random trials)", "20/20", "20/20",
+     lambda m, d: _count(m, "drive_found"), "mount: drive_found"),
+    ("tip inserted", "15/20 (5 joint-limit failures)", "20/20, >= 98 % over 200",
+     lambda m, d: _count(m, "inserted"), "mount: inserted"),
+    ("mounting time (simulated)", "50-110 s", "median <= 10 s",
+     lambda m, d: _median_range(m, "mounting_time_s"), "mount: mounting_time_s"),
+    ("one torquing iteration (simulated)", "~15 s", "<= 5 s",
+     lambda m, d: _median_range(d, "iteration_time_s"), "drive: iteration_time_s"),
+    ("iterations completed", "3 of 3 in 20/20", "3 of 3 in 20/20, and run-to-seat",
+     lambda m, d: None if _col(d, "iterations_completed") is None else
+     f"3 of 3 in {int((d['iterations_completed'] >= 3).sum())}/{len(d)}"
+     + (f", seated {_count(d, 'seated')}" if _col(d, "seated") is not None else ""),
+     "drive: iterations_completed, seated"),
+    ("normal force while sliding", "1 +/- 0.03 N", "same band, measured",
+     lambda m, d: _band(m, "normal_force_min_n", "normal_force_max_n"),
+     "mount: normal_force_min_n, normal_force_max_n"),
+    ("axial force while torquing", "5 +/- 0.02 N", "same band, measured",
+     lambda m, d: _band(d, "axial_force_min_n", "axial_force_max_n"),
+     "drive: axial_force_min_n, axial_force_max_n"),
+    ("whole-trial speed (per core)", "-", ">= 50x real time",
+     lambda m, d: f"{(m['sim_time_s'].sum() + d['sim_time_s'].sum()) / (m['wall_time_s'].sum() + d['wall_time_s'].sum()):.1f}x real time",  # noqa: E501
+     "sim_time_s, wall_time_s"),
+]
+
+
+def paper_report(mount, drive, *, wall: float, workers: int) -> str:
+    """The paper-vs-ours table from the mount and drive tasks' rows (DataFrames)."""
+    rows = []
+    for name, paper, target, ours, cols in PAPER_ROWS:
+        try:
+            val = ours(mount, drive)
+        except (KeyError, ValueError, ZeroDivisionError):
+            val = None
+        rows.append([name, paper, target, val if val is not None else f"n/a (no {cols})"])
+    out = [f"screwsim paper: {len(mount)} mounting + {len(drive)} driving trials, "
+           f"{wall:.1f} s wall on {workers} worker(s)", "",
+           _table(rows, ["metric", "paper", "our target", "ours"])]
+    fails = [f"{t}: " + ", ".join(f"{k} {n}" for k, n in df["failure"].value_counts().items())
+             for t, df in (("mount", mount), ("drive", drive))
+             if "failure" in df and df["failure"].notna().any()]
+    if fails:
+        out += ["", "  failures  " + "; ".join(fails)]
+    return "\n".join(out)
+
+
+def _cmd_sweep(args) -> int:
+    from .sweep import load_sweep, run_sweep
+
+    spec = load_sweep(args.config, scheduler=args.scheduler, workers=args.workers,
+                      out=args.out)
+    trials = spec.trials()
+    npts = len(trials) // max(len(spec.seeds), 1)
+    where = f"Dask scheduler {spec.scheduler}" if spec.scheduler else \
+        f"{spec.workers} local process(es)"
+    print(f"screwsim sweep: {npts} point(s) x {len(spec.seeds)} seed(s) = {len(trials)} "
+          f"trials of task {spec.base.task!r} -> {spec.out}", flush=True)
+    if args.dry_run:
+        for changes, cfg in spec.points():
+            print("  " + (", ".join(f"{k} = {v!r}" for k, v in changes.items()) or "(base)")
+                  + f"   [config {cfg.key()}]")
+        return 0
+    print(f"  running on {where}", flush=True)
+    report = run_sweep(spec, progress=None if not args.no_progress else False)
+    print(f"  ran {report.ran}, skipped {report.skipped} already done, "
+          f"{len(report.errors)} raised; {report.wall_time_s:.1f} s wall")
+    for key, seed, msg in report.errors[:5]:
+        print(f"  error: trial {key} (seed {seed}): {msg}", file=sys.stderr)
+    if len(report.errors) > 5:
+        print(f"  ... and {len(report.errors) - 5} more", file=sys.stderr)
+    if report.complete:
+        print(f"  complete: {report.total} rows in {report.out} "
+              "(screwsim.sweep.load_results reads them)")
+    return 0 if report.complete else 1
+
+
+def _cmd_view(args) -> int:
+    from .config import run_config
+    from .video import _headless
+
+    if _headless():
+        print("screwsim view: error: no display (DISPLAY is not set). Run it under "
+              "xvfb-run, or render a video instead: screwsim trial --video out.mp4",
+              file=sys.stderr)
+        return 1
+    cfg = _config_from_args(args)
+    period = 1.0 / 60.0
+    record = max(1, round(period / cfg.scene.control_period))
+    result = run_config(cfg, seed=args.seed, record_states=record)
+    if result.states is None:
+        print(f"screwsim view: error: task {cfg.task!r} did not record states",
+              file=sys.stderr)
+        return 1
+    print(f"screwsim view: {result.task}, seed {result.seed}: "
+          f"{'success' if result.success else 'FAILED: ' + str(result.failure)}; "
+          f"replaying {len(result.states)} states at {args.speed:g}x "
+          "(close the window to stop)", flush=True)
+    shown = replay(result.states, speed=args.speed, loop=args.loop, max_frames=args.frames)
+    print(f"  shown {shown} frames")
+    return 0
+
+
+def replay(states, *, speed: float = 1.0, loop: bool = False, max_frames: int | None = None
+           ) -> int:
+    """Replay recorded states in ``mujoco.viewer`` (passive), in simulated real time / speed.
+    Returns the number of frames shown."""
+    import mujoco
+    import mujoco.viewer
+
+    from .scene import build_scene
+
+    scene = build_scene(states.scene)
+    m, d = scene.model, scene.data
+    font, grid = mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPLEFT
+    shown = 0
+    viewer = mujoco.viewer.launch_passive(m, d, show_left_ui=False, show_right_ui=False)
+    try:
+        with viewer.lock():
+            viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            viewer.cam.fixedcamid = m.camera("closeup").id
+        while viewer.is_running():
+            t_wall0, t_sim0 = time.perf_counter(), float(states.time[0])
+            for t, q, phase in zip(states.time, states.qpos, states.phase):
+                if not viewer.is_running() or (max_frames is not None and shown >= max_frames):
+                    break
+                with viewer.lock():
+                    d.qpos[:] = q
+                    d.time = t
+                    mujoco.mj_forward(m, d)
+                viewer.set_texts((font, grid, phase, f"t = {t:.3f} s"))
+                viewer.sync()
+                shown += 1
+                lag = (t - t_sim0) / speed - (time.perf_counter() - t_wall0)
+                if lag > 0:
+                    time.sleep(lag)
+            if not loop or (max_frames is not None and shown >= max_frames):
+                break
+    finally:
+        viewer.close()
+        deadline = time.perf_counter() + 5.0
+        while viewer.is_running() and time.perf_counter() < deadline:
+            time.sleep(0.01)  # let the viewer's thread finish before the process exits
+    return shown
+
+
+# -- bench ------------------------------------------------------------------------------------
+def _cpu() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _median_time(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times))
+
+
+def bench(*, quick: bool = False) -> dict:
+    """The measurements of ``screwsim bench`` (seconds per item), all on one core in this
+    process, each beside a bare ``mj_step`` of the same scene measured in the same run."""
+    import mujoco
+
+    from . import _core
+    from . import control as C
+    from .config import TrialConfig, run_config
+    from .kinematics import solve_ik, tool_down
+    from .scene import build_scene
+    from .sim import Simulation
+    from .thread import ThreadGeometry, ThreadModel
+    from .trial import TASKS
+
+    repeats = 3 if quick else 5
+    n_steps = 2_000 if quick else 20_000
+    out: dict = {"repeats": repeats}
+
+    t_build = time.perf_counter()
+    scene = build_scene()
+    sim = Simulation(scene)
+    cfg = scene.config
+    p = np.array(cfg.head_position) + [0.0, 0.0, 0.02]
+    R = tool_down(tilt=cfg.tilt)
+    q = solve_ik(scene.model, p, R)
+    out["setup_s"] = time.perf_counter() - t_build
+    m, d = scene.model, scene.data
+
+    def bare():
+        sim.reset(q)
+        _core.step_bare(m, d, n_steps)
+
+    out["mj_step_s"] = _median_time(bare, repeats) / n_steps
+    out["timestep_s"] = m.opt.timestep
+    out["substeps"] = cfg.substeps
+
+    # whole trial: fasten when it exists, else the hold task as a stand-in
+    task = "fasten" if "fasten" in TASKS else "hold"
+    options = {} if task == "fasten" else {"options.duration": 0.5 if quick else 2.0}
+    tcfg = TrialConfig().with_changes({"task": task, **options})
+    res = []
+
+    def trial():
+        res.append(run_config(tcfg, seed=0))
+
+    wall = _median_time(trial, max(1, repeats - 2))
+    out["trial_task"] = task
+    out["trial_sim_s"] = res[-1].sim_time_s
+    out["trial_wall_s"] = wall
+
+    # thread wrench: the scene's screw in its hole, loaded 40 um past the free play, turning
+    screw = ThreadGeometry.from_spec(cfg.screw)
+    depth = cfg.hole_depth if cfg.hole_depth is not None else cfg.screw.length + 5e-3
+    model = ThreadModel(screw, screw.tapped_hole(scale=cfg.hole_scale, depth=depth),
+                        stiffness=cfg.thread_stiffness, friction=cfg.thread_friction,
+                        sections=cfg.thread_sections)
+    turns = min(cfg.screw.length, depth) / cfg.screw.pitch * 0.85
+    X = model.centred_pose(turns, axial_offset=model.axial_free_play + 40e-6)
+    V = np.array([0.0, 0.0, screw.lead_per_radian, 0.0, 0.0, 1.0])
+    nw = 500 if quick else 5000
+    Xs, Vs = np.repeat(X[None], nw, axis=0), np.repeat(V[None], nw, axis=0)
+    out["thread_wrench_s"] = _median_time(lambda: model.wrench_batch(Xs, Vs), repeats) / nw
+    out["thread_turns"] = turns
+
+    # control tick: adapter read + the hybrid law of the torquing phase (all four modes)
+    sim.reset(q)
+    frame = C.TaskFrame.from_site(m, d, "hole")
+    phase = C.Phase(frame=frame, modes=("admittance", "admittance", "force", "impedance",
+                                        "admittance", "position"),
+                    force=(0, 0, 5, 0, 0, 0), screw_pitch=cfg.screw.pitch,
+                    motion=C.Motion.rotation(axis=(0, 0, 1), angle=1.0, speed=0.5))
+    if hasattr(_core, "bench_control_tick"):
+        n_tick = 20_000 if quick else 200_000
+        ctl = phase.controller()
+        runs = [_core.bench_control_tick(model=m, data=d, controller=ctl, n=n_tick)
+                for _ in range(repeats)]
+        out["tick_s"] = float(np.median([r["tick_ns"] for r in runs])) * 1e-9
+        out["tick_mj_step_s"] = float(np.median([r["mj_step_ns"] for r in runs])) * 1e-9
+
+    # runner overhead: a pose-hold phase in the C++ runner vs the same physics steps bare
+    ticks = n_steps // cfg.substeps
+
+    def runner():
+        sim.reset(q)
+        sim.run(_core.PoseHoldController(p_ref=p, R_ref=R), duration=ticks * cfg.control_period,
+                log_every=10)
+
+    def bare_ticks():
+        sim.reset(q)
+        _core.step_bare(m, d, ticks * cfg.substeps)
+
+    t_run, t_bare = _median_time(runner, repeats), _median_time(bare_ticks, repeats)
+    out["runner_tick_s"] = t_run / ticks
+    out["bare_tick_s"] = t_bare / ticks
+    out["mujoco"] = mujoco.__version__
+    return out
+
+
+def bench_report(r: dict) -> str:
+    """The table of :func:`bench`'s measurements."""
+    us = 1e6
+    step = r["mj_step_s"]
+    dt = r["timestep_s"]
+    bare_rtf = dt / step
+    steps = r["trial_sim_s"] / dt
+    trial_rtf = r["trial_sim_s"] / r["trial_wall_s"]
+    if r["trial_task"] == "hold":
+        what = (f"whole trial: 'hold', {r['trial_sim_s']:g} s (stand-in: 'fasten' does "
+                "not exist yet)")
+    else:
+        what = f"whole trial: '{r['trial_task']}', {r['trial_sim_s']:.1f} s simulated"
+    rows = [
+        [what, f"{trial_rtf:.1f}x real time", f"{bare_rtf:.1f}x real time",
+         f"{trial_rtf / bare_rtf:.2f}"],
+        ["  the same, per physics step", f"{r['trial_wall_s'] / steps * us:.2f} us",
+         f"{step * us:.2f} us", f"{r['trial_wall_s'] / steps / step:.2f}"],
+        [f"thread wrench ({r['thread_turns']:.1f} turns engaged, loaded, turning)",
+         f"{r['thread_wrench_s'] * us:.2f} us", f"{step * us:.2f} us",
+         f"{r['thread_wrench_s'] / step:.2f}"],
+    ]
+    if "tick_s" in r:
+        rows.append(["control tick (adapter read + 4-mode hybrid law)",
+                     f"{r['tick_s'] * us:.2f} us", f"{r['tick_mj_step_s'] * us:.2f} us",
+                     f"{r['tick_s'] / r['tick_mj_step_s']:.2f}"])
+    over = r["runner_tick_s"] - r["bare_tick_s"]
+    rows += [
+        [f"runner overhead per tick (pose hold vs {r['substeps']} bare steps)",
+         f"{over * us:.2f} us", f"{step * us:.2f} us", f"{over / step:.2f}"],
+        ["scene build + IK (once per trial)", f"{r['setup_s'] * 1e3:.1f} ms", "", ""],
+    ]
+    head = (f"screwsim bench: {_cpu()}, {os.cpu_count()} core(s); mujoco {r['mujoco']}; "
+            f"one process on one core, median of {r['repeats']}\n"
+            f"  scene: the default (paper screw premounted, thread plugin on), timestep "
+            f"{dt * 1e3:g} ms, {r['substeps']} physics steps per control tick; a bare mj_step "
+            "includes the thread plugin's wrench\n")
+    return head + _table(rows, ["quantity", "value", "bare mj_step", "ratio"])
+
+
+def _cmd_bench(args) -> int:
+    print("screwsim bench: measuring (about 10 s) ...", file=sys.stderr, flush=True)
+    print(bench_report(bench(quick=args.quick)))
+    return 0
+
+
+# -- hold (the first command, kept as it was) ---------------------------------------------------
 def _hold(args) -> int:
     from . import _core
     from .kinematics import solve_ik, tool_down
@@ -54,17 +563,126 @@ def _hold(args) -> int:
     return 1 if res.diverged else 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="screwsim", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
-    h = sub.add_parser("hold", help="hold the tool above the screw head and print the F/T sensor")
-    h.add_argument("--seconds", type=float, default=2.0, help="simulated seconds (default 2)")
+# -- parser -----------------------------------------------------------------------------------
+def _positive_float(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return x
+
+
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            x = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if x < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {x}")
+        return x
+    return parse
+
+
+def _add_config_args(p, *, task: bool = True) -> None:
+    if task:
+        p.add_argument("--task", help="task name (default: the config's, else 'hold')")
+    p.add_argument("--config", metavar="FILE.toml", help="a TrialConfig in TOML (dotted keys "
+                   "such as scene.thread_friction, protocol.estimate_error, scene.screw.size)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="change one config key, e.g. --set scene.screw.size=M8 (repeatable)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``screwsim`` (for docs and tests)."""
+    parser = argparse.ArgumentParser(
+        prog="screwsim", description="A KUKA iiwa fastening a screw with a manual slotted "
+        "screwdriver, in MuJoCo.", epilog="Exit codes: 0 success, 1 the run failed, "
+        "2 bad usage or input. 'screwsim COMMAND --help' for each command.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("trial", help="run one trial and print a one-screen summary",
+                       description="Run one seeded trial and print a summary: what the seed "
+                       "drew, the phases, the outcome and metrics, the speed. Exit 1 if the "
+                       "trial failed.")
+    p.add_argument("--seed", type=_int_at_least(0), required=True, help="the trial's seed")
+    _add_config_args(p)
+    p.add_argument("--plot", metavar="PNG", help="save the trial's signals against time")
+    p.add_argument("--video", metavar="MP4", help="render an MP4 (off-screen)")
+    p.add_argument("--camera", default="closeup", choices=("closeup", "overview"),
+                   help="video camera (default: closeup, the screw head)")
+    p.add_argument("--fps", type=_positive_float, default=30.0,
+                   help="video frames per simulated second (default 30)")
+    p.set_defaults(func=_cmd_trial)
+
+    p = sub.add_parser("paper", help="the paper's mounting + driving protocol, paper vs ours",
+                       description="Run the paper's random trials of the 'mount' and 'drive' "
+                       "tasks (IV-B) and print our results beside the paper's figures and "
+                       "our targets (SPEC). Exit 1 if the tasks do not exist yet.")
+    p.add_argument("--trials", type=_int_at_least(1), default=20,
+                   help="trials per task (default 20)")
+    p.add_argument("--workers", type=_int_at_least(1), default=2,
+                   help="local processes (default 2)")
+    _add_config_args(p, task=False)
+    p.set_defaults(func=_cmd_paper)
+
+    p = sub.add_parser("sweep", help="run a sweep file into a Parquet dataset (resumable)",
+                       description="Run the trials of a sweep file (grid/zip/random axes "
+                       "over config keys, times seeds; format: screwsim.sweep) that its "
+                       "dataset does not hold yet. Killed and started again, it goes on "
+                       "where it stopped.")
+    p.add_argument("config", metavar="CONFIG.toml", help="the sweep file")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on this Dask distributed scheduler (overrides the file)")
+    p.add_argument("--workers", type=_int_at_least(1),
+                   help="local processes (overrides the file; default: the cores)")
+    p.add_argument("--out", metavar="DIR", help="the dataset folder (overrides the file)")
+    p.add_argument("--dry-run", action="store_true", help="print the points and stop")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("bench", help="speed table, each beside a bare mj_step",
+                       description="Real-time factor of a whole trial, thread wrench, control "
+                       "tick and runner overhead, each beside one bare mj_step of the same "
+                       "scene measured in the same run.")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions (noisier)")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("view", help="replay a trial in MuJoCo's viewer (needs a display)",
+                       description="Run a trial recording its states and replay them in "
+                       "mujoco.viewer from the close-up camera. Exit 1 without a display.")
+    p.add_argument("--seed", type=_int_at_least(0), required=True, help="the trial's seed")
+    _add_config_args(p)
+    p.add_argument("--speed", type=_positive_float, default=1.0,
+                   help="playback speed (default 1: simulated real time)")
+    p.add_argument("--loop", action="store_true", help="replay until the window is closed")
+    p.add_argument("--frames", type=_int_at_least(1), help="stop after this many frames")
+    p.set_defaults(func=_cmd_view)
+
+    h = sub.add_parser("hold", help="hold the tool above the screw head and print the F/T "
+                       "sensor", description="Hold the tool above the screw head and print "
+                       "the F/T sensor.")
+    h.add_argument("--seconds", type=_positive_float, default=2.0,
+                   help="simulated seconds (default 2)")
     h.add_argument("--plot", metavar="PNG", help="save a plot of the sensor signals")
     h.set_defaults(func=_hold)
-    args = parser.parse_args(argv)
-    if getattr(args, "seconds", 1.0) <= 0 or not np.isfinite(getattr(args, "seconds", 1.0)):
-        parser.error("--seconds must be a finite number > 0")
-    return args.func(args)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .config import ConfigError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, UsageError) as e:
+        print(f"screwsim {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"screwsim {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
