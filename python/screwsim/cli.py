@@ -22,6 +22,7 @@ import math
 import os
 import platform
 import sys
+import threading
 import time
 
 import numpy as np
@@ -326,7 +327,9 @@ def replay(states, *, speed: float = 1.0, loop: bool = False, max_frames: int | 
     m, d = scene.model, scene.data
     font, grid = mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPLEFT
     shown = 0
+    before = set(threading.enumerate())
     viewer = mujoco.viewer.launch_passive(m, d, show_left_ui=False, show_right_ui=False)
+    ui_threads = set(threading.enumerate()) - before  # the viewer's render thread
     try:
         with viewer.lock():
             viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
@@ -350,9 +353,10 @@ def replay(states, *, speed: float = 1.0, loop: bool = False, max_frames: int | 
                 break
     finally:
         viewer.close()
-        deadline = time.perf_counter() + 5.0
-        while viewer.is_running() and time.perf_counter() < deadline:
-            time.sleep(0.01)  # let the viewer's thread finish before the process exits
+        # join the render thread: it still tears down its window after is_running() turns
+        # False, and GLFW's atexit terminate must not run under it (a segfault at exit)
+        for t in ui_threads:
+            t.join(timeout=10.0)
     return shown
 
 
@@ -368,14 +372,15 @@ def _cpu() -> str:
     return platform.processor() or platform.machine()
 
 
-def _median_time(fn, repeats: int) -> float:
-    fn()  # warm-up
+def _best_time(fn, repeats: int) -> float:
+    """Best of ``repeats`` after a warm-up (a shared VM's noise only ever adds time)."""
+    fn()
     times = []
     for _ in range(repeats):
         t = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t)
-    return float(np.median(times))
+    return float(np.min(times))
 
 
 def bench(*, quick: bool = False) -> dict:
@@ -386,7 +391,7 @@ def bench(*, quick: bool = False) -> dict:
     from . import _core
     from . import control as C
     from .config import TrialConfig, run_config
-    from .kinematics import solve_ik, tool_down
+    from .kinematics import arm_indices, solve_ik, tool_down
     from .scene import build_scene
     from .sim import Simulation
     from .thread import ThreadGeometry, ThreadModel
@@ -405,12 +410,19 @@ def bench(*, quick: bool = False) -> dict:
     q = solve_ik(scene.model, p, R)
     out["setup_s"] = time.perf_counter() - t_build
     m, d = scene.model, scene.data
+    _, arm_dofs = arm_indices(m)
+
+    def hold_still():
+        # the held posture, its gravity torques held constant: the arm stays where the trial's
+        # arm is (a bare step with no torque would let it fall onto its joint limits)
+        sim.reset(q)
+        d.ctrl[:7] = d.qfrc_bias[arm_dofs]
 
     def bare():
-        sim.reset(q)
+        hold_still()
         _core.step_bare(m, d, n_steps)
 
-    out["mj_step_s"] = _median_time(bare, repeats) / n_steps
+    out["mj_step_s"] = _best_time(bare, repeats) / n_steps
     out["timestep_s"] = m.opt.timestep
     out["substeps"] = cfg.substeps
 
@@ -423,7 +435,7 @@ def bench(*, quick: bool = False) -> dict:
     def trial():
         res.append(run_config(tcfg, seed=0))
 
-    wall = _median_time(trial, max(1, repeats - 2))
+    wall = _best_time(trial, repeats)
     out["trial_task"] = task
     out["trial_sim_s"] = res[-1].sim_time_s
     out["trial_wall_s"] = wall
@@ -439,7 +451,7 @@ def bench(*, quick: bool = False) -> dict:
     V = np.array([0.0, 0.0, screw.lead_per_radian, 0.0, 0.0, 1.0])
     nw = 500 if quick else 5000
     Xs, Vs = np.repeat(X[None], nw, axis=0), np.repeat(V[None], nw, axis=0)
-    out["thread_wrench_s"] = _median_time(lambda: model.wrench_batch(Xs, Vs), repeats) / nw
+    out["thread_wrench_s"] = _best_time(lambda: model.wrench_batch(Xs, Vs), repeats) / nw
     out["thread_turns"] = turns
 
     # control tick: adapter read + the hybrid law of the torquing phase (all four modes)
@@ -450,12 +462,12 @@ def bench(*, quick: bool = False) -> dict:
                     force=(0, 0, 5, 0, 0, 0), screw_pitch=cfg.screw.pitch,
                     motion=C.Motion.rotation(axis=(0, 0, 1), angle=1.0, speed=0.5))
     if hasattr(_core, "bench_control_tick"):
-        n_tick = 20_000 if quick else 200_000
+        n_tick = 5_000 if quick else 20_000
         ctl = phase.controller()
         runs = [_core.bench_control_tick(model=m, data=d, controller=ctl, n=n_tick)
                 for _ in range(repeats)]
-        out["tick_s"] = float(np.median([r["tick_ns"] for r in runs])) * 1e-9
-        out["tick_mj_step_s"] = float(np.median([r["mj_step_ns"] for r in runs])) * 1e-9
+        out["tick_s"] = min(r["tick_ns"] for r in runs) * 1e-9
+        out["tick_mj_step_s"] = min(r["mj_step_ns"] for r in runs) * 1e-9
 
     # runner overhead: a pose-hold phase in the C++ runner vs the same physics steps bare
     ticks = n_steps // cfg.substeps
@@ -466,10 +478,10 @@ def bench(*, quick: bool = False) -> dict:
                 log_every=10)
 
     def bare_ticks():
-        sim.reset(q)
+        hold_still()
         _core.step_bare(m, d, ticks * cfg.substeps)
 
-    t_run, t_bare = _median_time(runner, repeats), _median_time(bare_ticks, repeats)
+    t_run, t_bare = _best_time(runner, repeats), _best_time(bare_ticks, repeats)
     out["runner_tick_s"] = t_run / ticks
     out["bare_tick_s"] = t_bare / ticks
     out["mujoco"] = mujoco.__version__
@@ -509,10 +521,10 @@ def bench_report(r: dict) -> str:
         ["scene build + IK (once per trial)", f"{r['setup_s'] * 1e3:.1f} ms", "", ""],
     ]
     head = (f"screwsim bench: {_cpu()}, {os.cpu_count()} core(s); mujoco {r['mujoco']}; "
-            f"one process on one core, median of {r['repeats']}\n"
+            f"one process on one core, best of {r['repeats']}\n"
             f"  scene: the default (paper screw premounted, thread plugin on), timestep "
             f"{dt * 1e3:g} ms, {r['substeps']} physics steps per control tick; a bare mj_step "
-            "includes the thread plugin's wrench\n")
+            "includes the thread plugin's wrench; arm held at the trial's posture\n")
     return head + _table(rows, ["quantity", "value", "bare mj_step", "ratio"])
 
 

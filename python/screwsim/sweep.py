@@ -229,8 +229,10 @@ def _flatten_axes(table: Mapping, where: str, *, leaves_are_distributions: bool 
     value, not a sub-table."""
     out = {}
     for k, v in table.items():
-        if isinstance(v, Mapping) and not (leaves_are_distributions and len(v) == 1
-                                           and next(iter(v)) in DISTRIBUTIONS):
+        # under random, {name = [args]} is a distribution (an unknown name is reported later)
+        leaf = leaves_are_distributions and isinstance(v, Mapping) and len(v) == 1 and (
+            next(iter(v)) in DISTRIBUTIONS or isinstance(next(iter(v.values())), list))
+        if isinstance(v, Mapping) and not leaf:
             for kk, vv in _flatten_axes(v, where, leaves_are_distributions=
                                         leaves_are_distributions).items():
                 out[f"{k}.{kk}"] = vv
