@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from . import control, kinematics  # control loads the core through ._native too
 from ._native import core as _core  # noqa: F401  (loads mujoco first, checks versions)
+from .config import TrialConfig, load_config, run_config
 from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
 from .thread import ThreadGeometry, ThreadModel, ThreadSection, ThreadWrench
@@ -24,10 +25,13 @@ __all__ = [
     "ThreadSection",
     "ThreadWrench",
     "ToolSpec",
+    "TrialConfig",
     "TrialResult",
     "build_scene",
     "control",
     "kinematics",
+    "load_config",
+    "run_config",
     "run_trial",
     "run_trials",
     "__version__",

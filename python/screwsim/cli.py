@@ -233,7 +233,7 @@ PAPER_ROWS = [
      lambda m, d: _band(d, "axial_force_min_n", "axial_force_max_n"),
      "drive: axial_force_min_n, axial_force_max_n"),
     ("whole-trial speed (per core)", "-", ">= 50x real time",
-     lambda m, d: f"{(m['sim_time_s'].sum() + d['sim_time_s'].sum()) / (m['wall_time_s'].sum() + d['wall_time_s'].sum()):.1f}x real time",  # noqa: E501
+     lambda m, d: f"{(m['sim_time_s'].sum() + d['sim_time_s'].sum()) / (m['wall_time_s'].sum() + d['wall_time_s'].sum()):.1f}x real time",
      "sim_time_s, wall_time_s"),
 ]
 
@@ -247,8 +247,8 @@ def paper_report(mount, drive, *, wall: float, workers: int) -> str:
         except (KeyError, ValueError, ZeroDivisionError):
             val = None
         rows.append([name, paper, target, val if val is not None else f"n/a (no {cols})"])
-    out = [f"screwsim paper: {len(mount)} mounting + {len(drive)} driving trials, "
-           f"{wall:.1f} s wall on {workers} worker(s)", "",
+    out = [(f"screwsim paper: {len(mount)} mounting + {len(drive)} driving trials, "
+            f"{wall:.1f} s wall on {workers} worker(s)"), "",
            _table(rows, ["metric", "paper", "our target", "ours"])]
     fails = [f"{t}: " + ", ".join(f"{k} {n}" for k, n in df["failure"].value_counts().items())
              for t, df in (("mount", mount), ("drive", drive))

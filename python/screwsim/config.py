@@ -364,7 +364,7 @@ def _option_hints(task: str) -> dict:
     """The annotations of a task's options (empty where they cannot be resolved)."""
     try:
         return typing.get_type_hints(_trial.TASKS[task])
-    except Exception:  # an annotation we cannot read: no coercion
+    except Exception:  # noqa: BLE001  (an annotation we cannot read: no coercion)
         return {}
 
 

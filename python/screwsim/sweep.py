@@ -60,7 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import ConfigError, TrialConfig, flatten, read_toml, run_config, trial_key
+from .config import ConfigError, TrialConfig, read_toml, run_config, trial_key
 from .trial import draw_setup
 
 __all__ = ["SweepReport", "SweepSpec", "Trial", "load_results", "load_sweep", "run_sweep"]
@@ -253,7 +253,7 @@ def load_sweep(path: str | Path, **overrides) -> SweepSpec:
     data = read_toml(path)
     unknown = set(data) - {"trial", "sweep"}
     if unknown:
-        k = sorted(unknown)[0]
+        k = min(unknown)
         raise ConfigError(f"unknown key {k} at the top level of a sweep file; valid: trial, "
                           f"sweep", key=k)
     trial = data.get("trial", {})
@@ -263,7 +263,7 @@ def load_sweep(path: str | Path, **overrides) -> SweepSpec:
             raise ConfigError(f"{name} must be a table", key=name)
     bad = set(sweep) - set(_SWEEP_KEYS)
     if bad:
-        k = sorted(bad)[0]
+        k = min(bad)
         raise ConfigError(f"unknown key sweep.{k}; valid keys of sweep: "
                           f"{', '.join(_SWEEP_KEYS)}", key=f"sweep.{k}")
     base = TrialConfig.from_dict(trial)
@@ -551,7 +551,7 @@ def _run_inline(todo):
     for t in todo:
         try:
             yield [_run_trial_task(t)], []
-        except Exception as e:  # a task that raises is a bug: report it, keep sweeping
+        except Exception as e:  # noqa: BLE001  (a task that raises: report it, keep sweeping)
             yield [], [_error(t, e)]
 
 
@@ -574,7 +574,7 @@ def _run_local(todo, workers):
                     t = running.pop(f)
                     try:
                         rows.append(f.result())
-                    except Exception as e:
+                    except Exception as e:  # noqa: BLE001  (reported, the sweep goes on)
                         errors.append(_error(t, e))
                     nxt = next(pending, None)
                     if nxt is not None:
@@ -600,7 +600,7 @@ def _run_dask(todo, client, scheduler):
             for f in batch:
                 try:
                     rows.append(f.result())
-                except Exception as e:
+                except Exception as e:  # noqa: BLE001  (reported, the sweep goes on)
                     errors.append(_error(futures[f], e))
             yield rows, errors
     finally:

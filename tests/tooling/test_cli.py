@@ -9,7 +9,6 @@ import sys
 
 import imageio_ffmpeg
 import pytest
-
 from screwsim.cli import build_parser, main, paper_report
 
 COMMANDS = ["trial", "paper", "sweep", "bench", "view", "hold"]
@@ -42,11 +41,11 @@ def test_the_console_script_is_installed_and_exits_like_main():
     exe = shutil.which("screwsim", path=str(__import__("pathlib").Path(sys.executable).parent))
     assert exe is not None
     done = subprocess.run([exe, "trial", "--seed", "0", "--set", "scene.tilt=9"],
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, check=False)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        "screwsim trial: error: scene.tilt must be a finite number in [0.0, 0.7853981633974483], "
-        "got 9.0"]
+        ("screwsim trial: error: scene.tilt must be a finite number in "
+         "[0.0, 0.7853981633974483], got 9.0")]
 
 
 def test_trial_prints_a_summary_and_writes_the_plot_and_video(capsys, tmp_path):

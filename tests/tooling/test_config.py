@@ -6,7 +6,6 @@ import math
 import pickle
 
 import pytest
-
 import screwsim
 from screwsim.config import ConfigError, TrialConfig, load_config, parse_assignment, run_config
 from screwsim.scene import SceneConfig

@@ -11,10 +11,16 @@ import time
 
 import pandas as pd
 import pytest
-
 from screwsim.config import ConfigError, TrialConfig, run_config, trial_key
-from screwsim.sweep import (SweepSpec, _write_atomic, compact, finished_keys, load_results,
-                            load_sweep, run_sweep, trial_row)
+from screwsim.sweep import (
+    _write_atomic,
+    compact,
+    finished_keys,
+    load_results,
+    load_sweep,
+    run_sweep,
+    trial_row,
+)
 
 SWEEP = """
 [trial]
@@ -165,7 +171,7 @@ def test_one_sweep_at_a_time_writes_a_dataset(tmp_path):
 def _data_rows(out) -> int:
     try:
         return len(finished_keys(out))
-    except Exception:  # a file renamed while we list: look again
+    except OSError:  # a file renamed while we list: look again
         return 0
 
 
@@ -193,7 +199,7 @@ def test_a_sweep_killed_with_sigkill_and_restarted_loses_and_duplicates_nothing(
     assert 1 <= after_first < 12, "the kill must land mid-sweep"
     after_second = _sweep_then_kill(cmd, spec.out, at_least=after_first + 1)
     assert after_first < after_second < 12
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     assert f"skipped {after_second} already done" in done.stdout
     got = load_results(spec.out)

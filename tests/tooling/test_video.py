@@ -8,7 +8,6 @@ import subprocess
 import imageio_ffmpeg
 import numpy as np
 import pytest
-
 import screwsim
 from screwsim.trial import TrialStates
 from screwsim.video import render_frames, write_video
