@@ -28,7 +28,11 @@ import time
 import numpy as np
 
 # -- the metrics `screwsim paper` reads from the mount and drive tasks' rows --------------------
-# (the skills' TrialResult.metrics must use these names; a missing column prints "n/a")
+# The skills' TrialResult.metrics must use these names (a missing column prints "n/a"):
+#   mount: drive_found (bool), inserted (bool), mounting_time_s (simulated s),
+#          normal_force_min_n, normal_force_max_n (N, the signal the controller sees, sliding)
+#   drive: iteration_time_s (simulated s per torquing iteration), iterations_completed (int),
+#          seated (bool, optional), axial_force_min_n, axial_force_max_n (N, while torquing)
 PAPER_TASKS = ("mount", "drive")
 
 
@@ -106,6 +110,16 @@ def plot_trial(result, *, title: str | None = None):
     return fig
 
 
+def _records_states(task: str) -> bool:
+    """Whether a task follows the record_states convention (screwsim.trial's docstring)."""
+    import inspect
+
+    from .trial import TASKS
+
+    params = inspect.signature(TASKS[task]).parameters
+    return "record_states" in params or any(p.kind == p.VAR_KEYWORD for p in params.values())
+
+
 def _print_result(cfg, result) -> None:
     from .config import trial_key
     from .trial import draw_setup
@@ -141,6 +155,10 @@ def _cmd_trial(args) -> int:
     cfg = _config_from_args(args)
     record = None
     if args.video:
+        if not _records_states(cfg.task):
+            print(f"screwsim trial: error: task {cfg.task!r} takes no record_states option, "
+                  "so it cannot be rendered (see screwsim.trial)", file=sys.stderr)
+            return 1
         record = max(1, round(1.0 / (args.fps * cfg.scene.control_period)))
     result = run_config(cfg, seed=args.seed, record_states=record)
     _print_result(cfg, result)
@@ -156,7 +174,8 @@ def _cmd_trial(args) -> int:
                   "(record_states is not supported by it)", file=sys.stderr)
             return 1
         info = write_video(result.states, args.video, camera=args.camera,
-                           title=f"{result.task}, seed {result.seed}", progress=None)
+                           title=f"{result.task}, seed {result.seed}",
+                           progress=sys.stderr.isatty())
         print(f"  video       {info.path} ({info.frames} frames, {info.fps:.1f} fps, "
               f"{info.width}x{info.height}, camera {args.camera})")
     return 0 if result.success else 1
@@ -275,7 +294,11 @@ def _cmd_sweep(args) -> int:
                   + f"   [config {cfg.key()}]")
         return 0
     print(f"  running on {where}", flush=True)
-    report = run_sweep(spec, progress=None if not args.no_progress else False)
+    try:
+        report = run_sweep(spec, progress=None if not args.no_progress else False)
+    except RuntimeError as e:  # another sweep holds the dataset's lock
+        print(f"screwsim sweep: error: {e}", file=sys.stderr)
+        return 1
     print(f"  ran {report.ran}, skipped {report.skipped} already done, "
           f"{len(report.errors)} raised; {report.wall_time_s:.1f} s wall")
     for key, seed, msg in report.errors[:5]:
@@ -298,6 +321,10 @@ def _cmd_view(args) -> int:
               file=sys.stderr)
         return 1
     cfg = _config_from_args(args)
+    if not _records_states(cfg.task):
+        print(f"screwsim view: error: task {cfg.task!r} takes no record_states option",
+              file=sys.stderr)
+        return 1
     period = 1.0 / 60.0
     record = max(1, round(period / cfg.scene.control_period))
     result = run_config(cfg, seed=args.seed, record_states=record)
@@ -695,6 +722,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"screwsim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # e.g. an output path that cannot be written
+        print(f"screwsim {args.command}: error: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -110,6 +110,21 @@ def test_sweep_runs_resumes_and_reports(capsys, tmp_path):
     assert code == 0 and "ran 0, skipped 4" in out
 
 
+def test_a_sweep_whose_dataset_is_locked_exits_1_and_an_unwritable_plot_too(capsys, tmp_path):
+    import fcntl
+
+    f = tmp_path / "s.toml"
+    f.write_text('[trial]\noptions.duration = 0.05\n[sweep]\nseeds = 1\nworkers = 1\n')
+    (tmp_path / "s_results").mkdir()
+    with open(tmp_path / "s_results" / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        code, _, err = run(capsys, "sweep", str(f), "--no-progress")
+    assert code == 1 and "another sweep is writing to" in err
+    code, _, err = run(capsys, "trial", "--seed", "0", "--set", "options.duration=0.01",
+                       "--plot", str(tmp_path / "missing" / "t.png"))
+    assert code == 1 and err.startswith("screwsim trial: error: ")
+
+
 def test_paper_says_which_tasks_are_missing_and_runs_nothing(capsys):
     code, out, err = run(capsys, "paper", "--trials", "2")
     assert code == 1 and out == ""
