@@ -271,6 +271,7 @@ void bind_control(py::module_& m) {
           "(6,) 0/1: the paper's -J^T rho feed-forward per non-force axis")
       .def_readwrite("force_filter_hz", &HybridParams::force_filter_hz)
       .def_readwrite("screw_pitch", &HybridParams::screw_pitch)
+      .def_readwrite("decouple_force_axes", &HybridParams::decouple_force_axes)
       .def_readwrite("null_space", &HybridParams::null_space)
       .def_readwrite("blend_time", &HybridParams::blend_time)
       .def_readwrite("reset_integrals", &HybridParams::reset_integrals)

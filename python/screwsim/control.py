@@ -282,6 +282,10 @@ class Phase:
         wrench_feedforward: (6,) bools: the paper's -J^T rho term on non-force axes.
         force_filter_hz: cut-off of the first-order F/T filter the laws see (0: raw).
         screw_pitch: m per turn; couples z to the rotation about z (eq. 4); 0 off.
+        decouple_force_axes: the motion axes' accelerations cancel what the force axes'
+            net wrench gives them through the arm's coupled task-space inertia. Off (default):
+            the paper's law, under which a force axis moving in free space drags the others
+            (on the iiwa ~1 mm sideways per 2 mm travelled on impedance axes).
         admittance_uses_estimate: admittance axes yield to the ``estimate`` given to
             :func:`run_phase` (a modelled wrench) instead of the F/T reading.
         blend_time: s over which the torque jump at the phase start is blended away (0 off).
@@ -309,6 +313,7 @@ class Phase:
     wrench_feedforward: object = (True,) * 6
     force_filter_hz: float = 20.0
     screw_pitch: float = 0.0
+    decouple_force_axes: bool = False
     admittance_uses_estimate: bool = False
     blend_time: float = 0.02
     reset_integrals: bool = False
@@ -364,6 +369,7 @@ class Phase:
             else np.full(6, float(ff))
         p.force_filter_hz = v.real("force_filter_hz", self.force_filter_hz)
         p.screw_pitch = v.real("screw_pitch", self.screw_pitch)
+        p.decouple_force_axes = bool(self.decouple_force_axes)
         p.admittance_uses_estimate = bool(self.admittance_uses_estimate)
         p.blend_time = v.real("blend_time", self.blend_time)
         p.reset_integrals = bool(self.reset_integrals)

@@ -116,6 +116,6 @@ def plot_mount(result, *, title: str | None = None):
     m = result.metrics
     fig.suptitle(title or (f"mount, seed {result.seed}: "
                            f"{'inserted' if m.get('inserted') else 'failed: ' + str(result.failure)}"
-                           f", {m.get('mount_time_s', 0):.1f} s, found at {m.get('found_at', '?')}"),
+                           f", {m.get('mounting_time_s', 0):.1f} s, found at {m.get('found_at', '?')}"),
                  fontsize=10)
     return fig

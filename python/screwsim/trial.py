@@ -11,6 +11,13 @@ disc (default radius 1 mm) in the head plane. Everything random comes from one
 
 Tasks: ``"hold"`` (hold the tool above the estimated head and read the F/T sensor; a smoke
 test of the whole stack). The skills add ``"mount"``, ``"drive"`` and ``"fasten"``.
+
+Recorded states (for videos and the viewer, :mod:`screwsim.video`): every task accepts the
+option ``record_states`` (an int N >= 1 of control ticks, or None, the default: off). With it,
+the task logs its phases every ``gcd(N, its usual log period)`` ticks, keeps its ``signals`` as
+without recording (identical arrays) and sets ``TrialResult.states`` to a :class:`TrialStates`:
+the full ``qpos`` every N ticks of each phase, its time and the phase's name, built with
+:func:`states_from_phases`. Recording never changes the physics.
 """
 
 from __future__ import annotations
@@ -102,6 +109,68 @@ class PhaseRecord:
     label: str
 
 
+@dataclass(frozen=True)
+class TrialStates:
+    """States recorded during a trial, to replay it (video, viewer).
+
+    Attributes:
+        scene: the trial's scene (the seed's head position and drive angle included), to
+            rebuild the model the states belong to.
+        time: (n,) simulated time of each state (s), non-decreasing.
+        qpos: (n, nq) the model's qpos at those times (arm joints, then the screw's free
+            joint: position in {w}, quaternion w x y z).
+        phase: (n,) name of the phase each state belongs to.
+    """
+
+    scene: SceneConfig
+    time: np.ndarray
+    qpos: np.ndarray
+    phase: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+def _qpos_from_log(model, log) -> np.ndarray:
+    """(rows, nq) qpos from a phase log's arm joints and ground-truth screw pose."""
+    qpos = np.zeros((len(log), model.nq))
+    for i in range(7):
+        qpos[:, model.joint(f"j{i + 1}").qposadr[0]] = log.q[:, i]
+    a = model.joint("screw_free").qposadr[0]
+    qpos[:, a:a + 3] = log.screw_position
+    qpos[:, a + 3:a + 7] = log.screw_quat
+    return qpos
+
+
+def _log_rows(rows: int, logged_every: int, keep_every: int) -> np.ndarray:
+    """Indices of the rows of a log taken every ``logged_every`` ticks that fall on multiples
+    of ``keep_every`` ticks, and the last row (the state the phase ended in)."""
+    step = keep_every // logged_every
+    idx = np.arange(0, rows, step)
+    if rows and idx[-1] != rows - 1:
+        idx = np.append(idx, rows - 1)
+    return idx
+
+
+def states_from_phases(scene, phases, every: int, logged_every: int) -> TrialStates:
+    """The :class:`TrialStates` of a trial from its phases' logs.
+
+    Args:
+        scene: the trial's :class:`~screwsim.Scene`.
+        phases: (name, :class:`~screwsim.sim.PhaseResult`) pairs in the order they ran.
+        every: keep one state every this many control ticks (a multiple of ``logged_every``).
+        logged_every: the ``log_every`` the phases ran with.
+    """
+    times, qpos, names = [], [], []
+    for name, res in phases:
+        idx = _log_rows(len(res.log), logged_every, every)
+        times.append(res.log.time[idx])
+        qpos.append(_qpos_from_log(scene.model, res.log)[idx])
+        names += [name] * len(idx)
+    return TrialStates(scene=scene.config, time=np.concatenate(times),
+                       qpos=np.concatenate(qpos), phase=tuple(names))
+
+
 @dataclass
 class TrialResult:
     """Outcome of one trial.
@@ -122,6 +191,7 @@ class TrialResult:
     phases: list[PhaseRecord] = field(default_factory=list)
     metrics: dict[str, float] = field(default_factory=dict)
     signals: dict[str, np.ndarray] = field(default_factory=dict)
+    states: TrialStates | None = None  # with the task option record_states (see the module)
 
     def row(self) -> dict:
         """The scalar fields and metrics, for one row of a table."""
@@ -132,7 +202,8 @@ class TrialResult:
         return out
 
 
-def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
+def _task_hold(setup: TrialSetup, *, duration: float = 0.5,
+               record_states: int | None = None) -> TrialResult:
     """Hold the tool 20 mm above the estimated head centre and read the F/T sensor."""
     from . import _core
     from .kinematics import solve_ik, tool_down
@@ -144,9 +215,19 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
     p = setup.head_estimate + [0.0, 0.0, 0.02]
     R = tool_down(tilt=scene.config.tilt)
     sim.reset(solve_ik(scene.model, p, R))
-    res = sim.run(_core.PoseHoldController(p_ref=p, R_ref=R), duration=duration, log_every=10)
+    signal_every = 10
+    log_every = signal_every
+    if record_states is not None:
+        record_states = v.integer("record_states", record_states, low=1)
+        log_every = math.gcd(signal_every, record_states)
+    res = sim.run(_core.PoseHoldController(p_ref=p, R_ref=R), duration=duration,
+                  log_every=log_every)
     log = res.log
+    if log_every != signal_every:  # the signals as logged every 10 ticks
+        log = type(log)(log.data[_log_rows(len(log), log_every, signal_every)])
     F = log.F_ext_A
+    states = None if record_states is None else \
+        states_from_phases(scene, [("hold", res)], record_states, log_every)
     return TrialResult(
         seed=setup.seed, task="hold", success=not res.diverged,
         failure="diverged" if res.diverged else None, sim_time_s=res.t_end,
@@ -155,6 +236,7 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
         metrics={"tip_drift_m": float(np.linalg.norm(log.p_WP - p, axis=1).max()),
                  "force_norm_max_n": float(np.linalg.norm(F[:, :3], axis=1).max())},
         signals={"time": log.time, "wrench": F, "tip_position": log.p_WP, "q": log.q},
+        states=states,
     )
 
 
@@ -262,19 +344,29 @@ def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> Tr
 
     The skill is told the estimate's error bound: ``params.estimate_error`` defaults to the
     protocol's (its offset's size when the offset is fixed)."""
+    t0 = time.perf_counter()
+    scene, rec, kn, failure, metrics = _mount(setup, params, record_every)
+    success = failure is None and metrics["inserted"]
+    return TrialResult(seed=setup.seed, task="mount", success=success, failure=failure,
+                       sim_time_s=rec.time, wall_time_s=time.perf_counter() - t0,
+                       phases=list(rec.phases), metrics=metrics, signals=rec.signals())
+
+
+def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.0):
+    """The mounting skill on a fresh scene: (scene, recorder, knowledge, failure, metrics)."""
     from . import _core
     from .kinematics import solve_ik
     from .skills import Knowledge, Mounter, MountParams, Recorder, SkillAbort
 
-    t0 = time.perf_counter()
     if params is None:
         params = MountParams(estimate_error=max(setup.error_bound, 0.5e-3))
     scene = build_scene(setup.scene)
     m, d = scene.model, scene.data
     kn = Knowledge(head_estimate=setup.head_estimate, axis=[0.0, 0.0, 1.0],
-                   screw=scene.config.screw, tool=scene.config.tool)
+                   screw=scene.config.screw, tool=scene.config.tool,
+                   substrate=scene.model.site("hole").pos.copy())
     runner = _core.Runner(m, d, scene.config.control_period)
-    rec = Recorder(runner, decimation=record_every)
+    rec = Recorder(runner, decimation=record_every, time_limit=time_limit)
     mounter = Mounter(rec, kn, params)
     # start 15 mm above the estimate, blade tilted, its corner leading towards the robot: the
     # wrist's yaw then sits in the middle of the +-95 deg that rotation 1 may sweep (over the
@@ -296,7 +388,7 @@ def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> Tr
         failure, out = e.failure, mounter.out
     sig = rec.signals()
     metrics = {"drive_found": bool(out.found), "inserted": False,
-               "search_passes": out.passes, "mount_time_s": out.mount_time,
+               "search_passes": out.passes, "mounting_time_s": out.mount_time,
                "found_at": out.found_at, "head_radius_m": scene.config.screw.head_radius,
                "slot_width_m": scene.config.screw.slot_width,
                "head_top_in_s_m": scene.config.screw.length + scene.config.screw.head_height}
@@ -310,10 +402,8 @@ def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> Tr
         if not ok and failure is None:
             failure = "false_insertion"
     metrics.update(_force_stats(rec))
-    success = failure is None and metrics["inserted"]
-    return TrialResult(seed=setup.seed, task="mount", success=success, failure=failure,
-                       sim_time_s=rec.time, wall_time_s=time.perf_counter() - t0,
-                       phases=list(rec.phases), metrics=metrics, signals=sig)
+    metrics.update(_band(metrics, "slide", "normal_force"))
+    return scene, rec, kn, failure, metrics
 
 
 def _hold_phase():
@@ -344,6 +434,13 @@ def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "ce
         out[f"fn_{name}_min"] = float(x.min())
         out[f"fn_{name}_max"] = float(x.max())
     return out
+
+
+def _band(stats: dict, phase: str, name: str) -> dict:
+    """``{name}_min_n`` / ``{name}_max_n``: the band of one phase's force statistics (NaN
+    when the phase never ran long enough to be measured)."""
+    return {f"{name}_min_n": stats.get(f"fn_{phase}_min", float("nan")),
+            f"{name}_max_n": stats.get(f"fn_{phase}_max", float("nan"))}
 
 
 TASKS["mount"] = _task_mount
@@ -405,8 +502,8 @@ def _drive_metrics(scene, rec, out, sig) -> dict:
     advance = float((p0 - p1) @ np.array([0.0, 0.0, 1.0]))
     del rel
     it = out.iteration_times
-    return {"iterations": out.iterations, "strokes": out.strokes,
-            "mean_iteration_time_s": float(np.mean(it)) if it else float("nan"),
+    return {"iterations_completed": out.iterations, "strokes": out.strokes,
+            "iteration_time_s": float(np.mean(it)) if it else float("nan"),
             "turns": turns_truth, "advance_m": advance,
             "advance_per_turn_pitch": (advance / turns_truth / sc.pitch) if turns_truth else
             float("nan"),
@@ -439,20 +536,18 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     drv = Driver(rec, kn, params)
     failure = None
     try:
-        # press the blade onto the slot floor and turn until it is against the walls
-        h = drv.h
-        rec.run(C.Phase(frame=h, modes=("position",) * 2 + ("force",) + ("position",) * 3,
-                        force=(0, 0, params.axial_force, 0, 0, 0), force_ramp=0.1,
-                        force_gains=params.force_gains, duration=0.3, label="press"))
-        felt = C.wrench_above(5, params.seat_torque, label="torque", hold_ticks=5)
-        r = drv.torque_phase(0.3, 0.2, label="engage", monitors=(felt,))
-        drv.record_torque(r)
+        # press the blade onto the slot floor, then find the axis with a slow first turn
+        drv.press()
+        drv.locate_axis()
         out = drv.run(iterations=None if to_seat else iterations, to_seat=to_seat)
     except SkillAbort as e:
         failure, out = e.failure, drv.out
     sig = rec.signals()
     metrics = _drive_metrics(scene, rec, out, sig)
     metrics.update(_clamp_metrics(scene, d))
+    stats = _force_stats(rec, names=("stroke", "tighten"))
+    metrics.update(stats)
+    metrics.update(_band(stats, "stroke", "axial_force"))
     success = failure is None and (out.seated if to_seat else out.iterations >= iterations)
     return TrialResult(seed=setup.seed, task="fasten" if to_seat else "drive", success=success,
                        failure=failure, sim_time_s=rec.time,
@@ -481,3 +576,54 @@ def _clamp_metrics(scene, d) -> dict:
 
 
 TASKS["drive"] = _task_drive
+
+
+def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
+                 record_every: int = 10, time_limit: float = 400.0) -> TrialResult:
+    """The whole job: mount the screwdriver from the estimate (paper II), then drive the
+    screw to seat and tighten it to the target torque (paper III, run to seat).
+
+    Metrics are the mounting task's (``drive_found``, ``inserted``, ``mounting_time_s``, ...)
+    and the driving task's (``seated``, ``final_torque_nm``, ``clamp_force_n``, ...), plus
+    ``driving_time_s`` (from the end of mounting to the end of tightening)."""
+    from . import control as C
+    from .skills import Driver, DriveParams, SkillAbort
+
+    t0 = time.perf_counter()
+    scene, rec, kn, failure, metrics = _mount(setup, mount_params, record_every,
+                                              time_limit=time_limit)
+    drv = Driver(rec, kn, DriveParams() if drive_params is None else drive_params)
+    t_mounted = rec.time
+    if failure is None and not metrics["inserted"]:
+        failure = "not_inserted"
+    if failure is None:
+        p = drv.p
+        try:
+            drv.press()
+            # the slot's yaw the search found may leave the wrist little room to tighten:
+            # ratchet back by pi first (the skill reads its own joint angle, not the slot)
+            q7_max = 3.05433 - p.joint_margin
+            if q7_max - drv.q7() < p.locate_angle + 1.0 and drv.q7() - math.pi > -q7_max:
+                drv.ratchet(math.pi)
+            drv.locate_axis()
+            drv.run(to_seat=True)
+        except SkillAbort as e:
+            failure = e.failure
+    out = drv.out
+    sig = rec.signals()
+    if out.strokes:
+        metrics.update(_drive_metrics(scene, rec, out, sig))
+        metrics.update(_clamp_metrics(scene, scene.data))
+        stats = _force_stats(rec, names=("stroke", "tighten"))
+        metrics.update(stats)
+        metrics.update(_band(stats, "stroke", "axial_force"))
+    metrics["seated"] = bool(out.seated)
+    metrics["driving_time_s"] = rec.time - t_mounted
+    success = failure is None and metrics["inserted"] and out.seated
+    return TrialResult(seed=setup.seed, task="fasten", success=success, failure=failure,
+                       sim_time_s=rec.time, wall_time_s=time.perf_counter() - t0,
+                       phases=list(rec.phases), metrics=metrics,
+                       signals=sig | {"torque_angle": np.array(out.torque_angle)})
+
+
+TASKS["fasten"] = _task_fasten

@@ -227,11 +227,37 @@ void HybridController::compute(const RobotState& s, double dt, Eigen::Ref<Vector
     if (i == 5 && k_pitch != 0.0) A_ff[2] += k_pitch * a[5];
   }
 
+  const bool need_pinv = P.dynamics == TaskDynamicsForm::kPseudoinverse ||
+                         P.null_space.projector == NullSpaceProjector::kPseudoinverse;
+  terms_.compute(s.M, s.J_WP, need_pinv, P.regularization);
+
+  // decoupled force axes: the motion axes' accelerations less what the force axes' net
+  // wrench (commanded + measured external) gives them through Lambda^-1 = J M^-1 J^T
+  const Matrix3 S_inv_T = euler ? Matrix3(S.transpose().inverse()) : Matrix3::Identity();
+  if (P.decouple_force_axes) {
+    Vector6 N = Vector6::Zero();
+    bool any = false;
+    for (int i = 0; i < 6; ++i)
+      if (P.modes[i] == AxisMode::kForce) { N[i] = Wc[i] + W[i]; any = true; }
+    if (any) {
+      Vector6 N_W;
+      N_W.head<3>() = R_WF * N.head<3>();
+      N_W.tail<3>() = R_WF * (S_inv_T * N.tail<3>());
+      const Vector6 dA_W = s.J_WP * (terms_.Minv_Jt * N_W);  // spatial acceleration in {w}
+      Vector6 dA;
+      dA.head<3>() = R_FW * dA_W.head<3>();
+      dA.tail<3>() = R_FW * dA_W.tail<3>();
+      if (euler) dA.tail<3>() = S.inverse() * dA.tail<3>();  // (S_dot phi_dot is in a already)
+      for (int i = 0; i < 6; ++i)
+        if (P.modes[i] != AxisMode::kForce) a[i] -= dA[i];
+    }
+  }
+
   // task coordinates -> spatial acceleration and wrench in {f} -> {w}
   Vector3 wd_cmd = a.tail<3>(), torque_c = Wc.tail<3>();
   if (euler) {
     wd_cmd = S * a.tail<3>() + S_dot * phi_dot;
-    torque_c = S.transpose().inverse() * Wc.tail<3>();
+    torque_c = S_inv_T * Wc.tail<3>();
   }
   Vector6 a_W, W_W;
   a_W.head<3>() = R_WF * a.head<3>();
@@ -240,9 +266,6 @@ void HybridController::compute(const RobotState& s, double dt, Eigen::Ref<Vector
   W_W.head<3>() = R_WF * Wc.head<3>();
   W_W.tail<3>() = R_WF * torque_c;
 
-  const bool need_pinv = P.dynamics == TaskDynamicsForm::kPseudoinverse ||
-                         P.null_space.projector == NullSpaceProjector::kPseudoinverse;
-  terms_.compute(s.M, s.J_WP, need_pinv, P.regularization);
   Vector7 out = task_torque(P.dynamics, terms_, s.M, s.J_WP, a_W, W_W) + s.bias +
                 null_space_torque(P.null_space, s, terms_);
 

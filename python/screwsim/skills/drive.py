@@ -65,6 +65,13 @@ class DriveParams:
         fine_timestep: physics step for seating and the final tightening (s).
         fine_gap: refine the step when the head is this close to the substrate (m).
         max_strokes: give up after this many strokes (a jammed screw).
+        land_speed: speed of the blade's last millimetre onto the slot floor (m/s).
+        locate_angle, locate_speed: the slow turn that finds the screw's axis (rad, rad/s).
+        realign_offsets: where, across the blade, the reinsertion looks for the slot in turn
+            (m from where the blade came down).
+        realign_angle: each try sweeps the yaw from this far ahead to this far back (rad).
+        realign_lift: how far the blade is lifted off the head between tries (m).
+        realign_force: the force pressing the blade on the head while it sweeps (N).
     """
 
     axial_force: float = 5.0
@@ -82,13 +89,26 @@ class DriveParams:
     fine_timestep: float = 2.5e-4
     fine_gap: float = 0.6e-3
     max_strokes: int = 30
+    land_speed: float = 3.0e-3
+    locate_angle: float = 1.0
+    locate_speed: float = 0.5
+    realign_offsets: tuple = (0.0, 0.25e-3, -0.25e-3, 0.5e-3, -0.5e-3)
+    realign_angle: float = 0.08
+    realign_lift: float = 0.3e-3
+    realign_force: float = 0.5
 
     def __post_init__(self):
         for name in ("axial_force", "speed", "stroke", "joint_margin", "lift", "reset_speed",
                      "seat_torque", "snug_torque", "target_torque", "tighten_speed",
-                     "fine_timestep", "fine_gap"):
+                     "fine_timestep", "fine_gap", "locate_angle", "locate_speed",
+                     "land_speed", "realign_angle", "realign_lift", "realign_force"):
             v.positive(name, getattr(self, name))
         v.integer("max_strokes", self.max_strokes, low=1, high=1000)
+        offs = tuple(float(x) for x in self.realign_offsets)
+        if not offs or not all(math.isfinite(x) and abs(x) <= 5e-3 for x in offs):
+            raise ValueError("realign_offsets must be a non-empty sequence of offsets within "
+                             f"+-5e-3 m, got {self.realign_offsets!r}")
+        object.__setattr__(self, "realign_offsets", offs)
         if not self.snug_torque < self.target_torque:
             raise ValueError(f"snug_torque must be below target_torque={self.target_torque}, "
                              f"got {self.snug_torque}")
@@ -131,6 +151,26 @@ class Driver:
         self.h = C.TaskFrame.from_axes(x=kn.horizontal(np.array([1.0, 0.0, 0.0])), z=-self.n,
                                        origin=kn.head_estimate, name="h")
         self._angle = 0.0
+        # the control point, {T}: the blade's tip until locate_axis() puts it on the screw's
+        # axis (where the blade crosses it); the strokes and the wrist's return turn about it
+        self.cp = np.zeros(3)
+        # the return's corrections learnt from the last reinsertion (see reset)
+        self._learnt_yaw = 0.0
+        self._learnt_shift = np.zeros(3)
+        self._return = None
+
+    def _phase(self, **kw) -> C.Phase:
+        """A phase in {h} with decoupled force axes: the axial force servo's free travel (the
+        blade dropping into the slot, the screw advancing) does not drag the other axes."""
+        return C.Phase(frame=self.h, decouple_force_axes=True, **kw)
+
+    def press(self, duration: float = 0.3) -> None:
+        """Press the blade onto the slot floor with the axial force, holding the pose."""
+        p = self.p
+        self.rec.run(self._phase(modes=("position",) * 2 + ("force",) + ("position",) * 3,
+                                 force=(0, 0, p.axial_force, 0, 0, 0), force_ramp=0.1,
+                                 force_gains=p.force_gains, duration=duration, label="press"),
+                     control_point=self.cp)
 
     def note(self, what: str) -> None:
         self.out.events.append((self.rec.phases[-1].name if self.rec.phases else "", what))
@@ -159,13 +199,52 @@ class Driver:
         ``axial_force``, the tangential axes in admittance."""
         p = self.p
         modes = ("admittance", "admittance", "force", "admittance", "admittance", "position")
-        ph = C.Phase(frame=self.h, modes=modes, force=(0, 0, p.axial_force, 0, 0, 0),
+        ph = self._phase(modes=modes, force=(0, 0, p.axial_force, 0, 0, 0),
                      force_ramp=0.05, admittance=p.admittance, force_gains=p.force_gains,
                      motion=C.Motion.rotation(axis=(0, 0, 1), angle=angle, speed=speed,
                                               blend=min(0.1, 0.4 * abs(angle) / speed)),
                      screw_pitch=self.kn.screw.pitch, monitors=monitors,
                      duration=abs(angle) / speed + 0.2, label=label)
-        return self.rec.run(ph, control_point=np.zeros(3))
+        return self.rec.run(ph, control_point=self.cp)
+
+    def locate_axis(self) -> np.ndarray:
+        """Turn slowly with the blade in the slot, compliant across (impedance), and find the
+        screw's axis where the blade's successive lines cross: the blade lies along the slot,
+        whose centre line passes through the axis, but the mounting search leaves the blade
+        anywhere along the slot (up to (head diameter - blade width)/2 off the axis), and
+        strokes turned about a point off the axis would drag the head sideways. Moves the
+        control point onto the axis (at the tip's height) and returns that point in {w}.
+
+        Force and pose signals only: the screw's pose is never read."""
+        p, sc = self.p, self.kn.screw
+        modes = ("impedance", "impedance", "force", "position", "position", "position")
+        ang, speed = p.locate_angle, p.locate_speed
+        ph = self._phase(modes=modes, force=(0, 0, p.axial_force, 0, 0, 0),
+                     force_ramp=0.05, impedance=C.ImpedanceGains(), force_gains=p.force_gains,
+                     motion=C.Motion.rotation(axis=(0, 0, 1), angle=ang, speed=speed,
+                                              blend=0.1),
+                     screw_pitch=sc.pitch, duration=ang / speed + 0.3, label="locate")
+        r = self.rec.run(ph, control_point=self.cp)
+        self.record_torque(r)
+        lg = r.log
+        R, P = lg.R_WP(), lg.p_WP
+        n = self.n
+        b = R[:, :, 0] - np.outer(R[:, :, 0] @ n, n)      # the blade's direction in the plane
+        b /= np.linalg.norm(b, axis=1, keepdims=True)
+        across = np.cross(n, b)                          # normals of the blade's lines
+        A = np.einsum("ij,ik->jk", across, across) + len(P) * np.outer(n, n)
+        rhs = np.einsum("ij,ik,ik->j", across, across, P) + len(P) * n * (n @ P[-1])
+        c = np.linalg.solve(A, rhs)
+        spread = float(np.ptp(np.unwrap(np.arctan2(b @ np.cross(n, self.h.R_WF[:, 0]),
+                                                   b @ self.h.R_WF[:, 0]))))
+        off = c - P[-1]
+        if spread < 0.3 or np.linalg.norm(off) > sc.head_radius:
+            raise SkillAbort("lost_slot", f"no axis found (turned {spread:.2f} rad, "
+                             f"{np.linalg.norm(off) * 1e3:.1f} mm off)")
+        self.cp = self.cp + R[-1].T @ off
+        self.rec.runner.control_point = self.cp
+        self.note(f"axis {np.linalg.norm(off) * 1e3:.2f} mm from the tip along the blade")
+        return c
 
     def record_torque(self, res) -> float:
         """Append the stroke's torque–angle samples; returns the angle turned (rad)."""
@@ -195,18 +274,30 @@ class Driver:
         p, sc = self.p, self.kn.screw
         # the blade's yaw now is the slot's: the wrist returns to it, turned back by pi; and the
         # blade is on the slot floor
+        # first turn back by the blade's lead (its corners on the walls: ahead of the slot by
+        # atan((slot width - thickness) / blade width)) so that it is parallel to the slot, off
+        # the walls: lifted while pressed on them, it drags the head sideways
+        sc, tool = self.kn.screw, self.kn.tool
+        lead = math.atan2(max(sc.slot_width - tool.blade_thickness, 0.0), tool.blade_width)
+        if lead > 1e-3:
+            self.record_torque(self.torque_phase(-lead, 0.5, label="relax"))
         self._slot_R = self.rec.rotation
         self._slot_p = self.rec.position
         self._floor_depth = self.kn.depth(self.rec.position)
         up = sc.slot_depth + p.lift
-        self.rec.run(C.Phase(frame=self.h, motion=C.Motion.line(
+        self.rec.run(self._phase(motion=C.Motion.line(
             direction=(0, 0, -1), distance=up, speed=0.02, blend=0.05),
             duration=up / 0.02 + 0.1, label="disengage"))
 
     def reset(self, angle: float) -> None:
         """Turn the wrist back (counter-clockwise seen from the head) to the slot's yaw at the
         end of the stroke less ``angle`` (a multiple of pi): the blade lines up with the slot."""
-        R_goal = _rotz_about(self.n, angle) @ self._slot_R
+        # plus what the last return learnt: where, relative to the stroke's end, the blade
+        # dropped into the slot (the screw leans in its free play once the blade is out, the
+        # same way each time, and the blade's corners sit on the walls during a stroke)
+        sc = self.kn.screw
+        R_goal = _rotz_about(self.n, angle + self._learnt_yaw) @ self._slot_R
+        self._return = (angle, self._slot_R, self._slot_p)
         # the turn of `angle` about n (a log of a half turn is ambiguous in sign), plus the
         # small correction for what the wrist drifted while lifting
         R_now = self.rec.rotation
@@ -216,54 +307,125 @@ class Driver:
         if ang < 1e-4:
             return
         axis_F = self.h.R_WF.T @ (rv / ang)
-        self.rec.run(C.Phase(frame=self.h, motion=C.Motion.rotation(
+        self.rec.run(self._phase(motion=C.Motion.rotation(
             axis=axis_F, angle=ang, speed=self.p.reset_speed,
             blend=min(0.1, ang / self.p.reset_speed)),
             duration=ang / self.p.reset_speed + 0.2, label="reset", reset_integrals=True))
         # settle exactly on the goal, straight above where the blade left the slot, with fresh
         # integrals (the turn's tracking lag would carry over)
-        sc = self.kn.screw
-        p0 = self._slot_p + (sc.slot_depth + self.p.lift) * self.n
+        p0 = self._slot_p + (sc.slot_depth + self.p.lift) * self.n + self._learnt_shift
         start = (self.h.R_WF.T @ (p0 - self.h.p_WF), self.h.R_WF.T @ R_goal)
-        self.rec.run(C.Phase(frame=self.h, motion=C.Motion(start=start), duration=0.25,
+        self.rec.run(self._phase(motion=C.Motion(start=start), duration=0.25,
                              label="settle", reset_integrals=True))
 
     def reinsert(self) -> None:
         p, sc = self.p, self.kn.screw
         down = sc.slot_depth + p.lift + 0.5e-3
         contact = C.wrench_above(2, 0.5, label="contact", hold_ticks=3)
-        r = self.rec.run(C.Phase(frame=self.h, motion=C.Motion.line(
+        r = self.rec.run(self._phase(motion=C.Motion.line(
             direction=(0, 0, 1), distance=down, speed=0.01, blend=0.05),
             monitors=(contact,), duration=down / 0.01 + 0.2, label="reinsert",
             reset_integrals=True))
         if r.outcome.label != "contact":
             raise SkillAbort("lost_slot", "the blade found nothing on the way back in")
         # down in the slot when it met the floor: about where the floor was at the stroke's end
-        # (the screw has not turned since); on the head's top 2.5 mm higher, the wrist's
-        # return having left it a few degrees off the slot: press and turn a little both ways
-        # (compliant across) until the blade drops in
-        floor = self._floor_depth - 0.5 * sc.slot_depth
-        modes = ("impedance", "impedance", "force", "position", "position", "position")
-        for angle in (0.08, -0.16, 0.24, -0.32):
-            if self.kn.depth(self.rec.position) > floor:
-                break
-            drop = _core.TravelMonitor(label="dropped", direction=-self.n,
-                                       distance=floor - self.kn.depth(self.rec.position))
-            self.rec.run(C.Phase(frame=self.h, modes=modes, force=(0, 0, 1.0, 0, 0, 0),
-                                 impedance=C.ImpedanceGains(k_s=1000.0),
-                                 motion=C.Motion.rotation(axis=(0, 0, 1), angle=angle,
-                                                          speed=0.3, blend=0.05),
-                                 monitors=(drop,), duration=abs(angle) / 0.3 + 0.15,
-                                 label="realign"))
-        else:
-            if self.kn.depth(self.rec.position) <= floor:
-                raise SkillAbort("lost_slot", "the blade did not find the slot again")
+        # (the screw has not turned since); on the head's top 2.5 mm higher when the return
+        # left it off the slot: then search (the blade is in once 0.3 mm below the top)
+        floor = self._floor_depth - sc.slot_depth + 0.3e-3
+        if not self._drop_search(floor):
+            raise SkillAbort("lost_slot", "the blade did not find the slot again")
+        # land on the slot floor at a walking pace: the force servo's free fall would hit it
+        # at ~12 mm/s with the arm's mass behind the blade (an impact of a few hundred N)
+        down = max(self._floor_depth - self.kn.depth(self.rec.position), 0.0) + 0.3e-3
+        # in a frame along the blade: held along the slot (the control point stays on the
+        # axis), compliant across it
+        landed = C.wrench_above(2, 0.5, label="contact", hold_ticks=3)
+        hb = C.TaskFrame.from_axes(x=self._blade_dir(), z=-self.n, origin=self.h.p_WF, name="b")
+        self.rec.run(C.Phase(
+            frame=hb, decouple_force_axes=True,
+            modes=("position", "impedance", "position", "position", "position", "position"),
+            impedance=C.ImpedanceGains(k_s=1000.0),
+            motion=C.Motion.line(direction=(0, 0, 1), distance=down, speed=p.land_speed,
+                                 blend=0.02),
+            monitors=(landed,), duration=down / p.land_speed + 0.2, label="land"))
+        self._learn_return()
         # press, and turn until the blade is against the walls (the torque is felt)
         felt = C.wrench_above(5, p.seat_torque, label="torque", hold_ticks=5)
         r = self.torque_phase(0.3, 0.2, label="engage", monitors=(felt,))
         self.record_torque(r)
         if r.outcome.label != "torque":
             raise SkillAbort("lost_slot", "no torque after reinserting the blade")
+
+    def _drop_search(self, floor: float) -> bool:
+        """Look for the slot, the blade on the head's top, until it drops below ``floor``
+        (depth under the head plane, m). Each try starts from where the blade met the head,
+        a little to one side across the blade (the screw leans in its thread's free play
+        once the blade is out: its head moves by a few tenths of a millimetre): lift off,
+        turn ahead (tightening) in the air, come down pressing lightly and sweep back
+        (loosening) through the expected yaw, compliant across. A loose screw follows a
+        blade turning it forwards (it runs down its thread) but not backwards (it would have
+        to climb it), so only the backward sweep searches. Force and travel signals only;
+        True when it dropped."""
+        p = self.p
+
+        def dropped() -> bool:
+            return self.kn.depth(self.rec.position) > floor
+
+        if dropped():
+            return True
+        R_WF, o = self.h.R_WF, self.h.p_WF
+        p_c, R_c = self.rec.position, self.rec.rotation     # where the blade met the head
+        across = np.cross(self.n, self._blade_dir())
+        A = p.realign_angle
+        ahead = _rotz_about(-self.n, A)                    # tightening is about -n
+        for target in p.realign_offsets:
+            above = p_c + target * across + p.realign_lift * self.n
+            self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o),
+                                                            R_WF.T @ (ahead @ R_c))),
+                                     duration=0.3, label="realign_move", reset_integrals=True))
+            touch = C.wrench_above(2, 0.3, label="contact", hold_ticks=3)
+            down = p.realign_lift + 0.5e-3
+            self.rec.run(self._phase(motion=C.Motion.line(direction=(0, 0, 1), distance=down,
+                                                          speed=0.005, blend=0.02),
+                                     monitors=(touch,), duration=down / 0.005 + 0.1,
+                                     label="realign_touch"))
+            if dropped():
+                return True
+            drop = _core.TravelMonitor(label="dropped", direction=-self.n,
+                                       distance=max(floor - self.kn.depth(self.rec.position),
+                                                    1e-5))
+            self.rec.run(self._phase(
+                modes=("impedance", "impedance", "force", "position", "position", "position"),
+                force=(0, 0, p.realign_force, 0, 0, 0),
+                impedance=C.ImpedanceGains(k_s=1000.0),
+                motion=C.Motion.rotation(axis=(0, 0, 1), angle=-2 * A, speed=0.3, blend=0.05),
+                monitors=(drop,), duration=2 * A / 0.3 + 0.15, label="realign"))
+            if dropped():
+                return True
+        return dropped()
+
+    def _blade_dir(self) -> np.ndarray:
+        """The blade's direction in the head plane now, {w} (3,)."""
+        b = self.rec.rotation[:, 0]
+        b = b - (b @ self.n) * self.n
+        return b / np.linalg.norm(b)
+
+    def _learn_return(self) -> None:
+        """After a reinsertion: the yaw about n and the shift in the head plane from the
+        stroke's end (turned back) to where the blade is now, in the slot; the next return
+        aims there."""
+        if self._return is None:
+            return
+        angle, R_end, p_end = self._return
+        R_back = _rotz_about(self.n, angle) @ R_end
+        yaw = float(_core.rotation_log(self.rec.rotation @ R_back.T) @ self.n)
+        # across the blade only: along the slot the blade is free, and the axis is where it was
+        across = np.cross(self.n, self._blade_dir())
+        shift = ((self.rec.position - p_end) @ across) * across
+        sc = self.kn.screw
+        if abs(yaw) < 0.2 and np.linalg.norm(shift) < sc.slot_width:
+            self._learnt_yaw, self._learnt_shift = yaw, shift
+        self._return = None
 
     def refine(self) -> None:
         if not self.fine:

@@ -90,6 +90,12 @@ struct HybridParams {
   std::array<bool, 6> wrench_feedforward{true, true, true, true, true, true};
   double force_filter_hz = 20.0;  // first-order low-pass of F_ext_P_W, Hz; 0 = raw (CONTROL.md)
   double screw_pitch = 0.0;       // m per turn; != 0 couples axis 2 to axis 5 (eq. 4)
+  // The net wrench on the force axes (commanded + measured) accelerates the tool through
+  // Lambda^-1 = J M^-1 J^T, which is not diagonal: in free space a force axis pressing 1 N
+  // would also accelerate the motion axes (about 1 mm of sideways drift per 2 mm travelled on
+  // the iiwa). true: the motion axes' accelerations subtract that coupling, so they do what
+  // their laws say while a force axis moves (CONTROL.md, "decoupled force axes").
+  bool decouple_force_axes = true;
 
   NullSpaceParams null_space;     // III-C
   double blend_time = 0.02;       // s, bumpless switch between phases; 0 = off
