@@ -12,10 +12,14 @@ from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
 from .thread import ThreadGeometry, ThreadModel, ThreadSection, ThreadWrench
 from .trial import ProtocolConfig, TrialResult, run_trial, run_trials
+from .skills import DriveParams, MountParams  # noqa: E402  (after the core is loaded)
+from . import plots  # noqa: E402
 
 __version__ = _core.__version__
 
 __all__ = [
+    "DriveParams",
+    "MountParams",
     "ProtocolConfig",
     "Scene",
     "SceneConfig",
@@ -31,6 +35,7 @@ __all__ = [
     "control",
     "kinematics",
     "load_config",
+    "plots",
     "run_config",
     "run_trial",
     "run_trials",

@@ -29,9 +29,9 @@ import numpy as np
 
 # -- the metrics `screwsim paper` reads from the mount and drive tasks' rows --------------------
 # The skills' TrialResult.metrics must use these names (a missing column prints "n/a"):
-#   mount: drive_found (bool), inserted (bool), mounting_time_s (simulated s),
+#   mount: drive_found (bool), inserted (bool), mount_time_s (simulated s),
 #          normal_force_min_n, normal_force_max_n (N, the signal the controller sees, sliding)
-#   drive: iteration_time_s (simulated s per torquing iteration), iterations_completed (int),
+#   drive: mean_iteration_time_s (simulated s per torquing iteration), iterations (int),
 #          seated (bool, optional), axial_force_min_n, axial_force_max_n (N, while torquing)
 PAPER_TASKS = ("mount", "drive")
 
@@ -237,14 +237,14 @@ PAPER_ROWS = [
     ("tip inserted", "15/20 (5 joint-limit failures)", "20/20, >= 98 % over 200",
      lambda m, d: _count(m, "inserted"), "mount: inserted"),
     ("mounting time (simulated)", "50-110 s", "median <= 10 s",
-     lambda m, d: _median_range(m, "mounting_time_s"), "mount: mounting_time_s"),
+     lambda m, d: _median_range(m, "mount_time_s"), "mount: mount_time_s"),
     ("one torquing iteration (simulated)", "~15 s", "<= 5 s",
-     lambda m, d: _median_range(d, "iteration_time_s"), "drive: iteration_time_s"),
+     lambda m, d: _median_range(d, "mean_iteration_time_s"), "drive: mean_iteration_time_s"),
     ("iterations completed", "3 of 3 in 20/20", "3 of 3 in 20/20, and run-to-seat",
-     lambda m, d: None if _col(d, "iterations_completed") is None else
-     f"3 of 3 in {int((d['iterations_completed'] >= 3).sum())}/{len(d)}"
+     lambda m, d: None if _col(d, "iterations") is None else
+     f"3 of 3 in {int((d['iterations'] >= 3).sum())}/{len(d)}"
      + (f", seated {_count(d, 'seated')}" if _col(d, "seated") is not None else ""),
-     "drive: iterations_completed, seated"),
+     "drive: iterations, seated"),
     ("normal force while sliding", "1 +/- 0.03 N", "same band, measured",
      lambda m, d: _band(m, "normal_force_min_n", "normal_force_max_n"),
      "mount: normal_force_min_n, normal_force_max_n"),

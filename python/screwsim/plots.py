@@ -1,13 +1,11 @@
-"""Plots of phase logs (matplotlib, Agg backend: works without a display)."""
+"""Plots of trials and phase logs (matplotlib: each function returns a Figure; the backend is
+matplotlib's choice, inline in Jupyter, Agg without a display, and the CLI forces Agg)."""
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .sim import PhaseLog  # noqa: E402
+from .sim import PhaseLog
 
 
 def plot_wrench(log: PhaseLog, *, title: str = "", frame: str = "sensor"):
@@ -116,6 +114,77 @@ def plot_mount(result, *, title: str | None = None):
     m = result.metrics
     fig.suptitle(title or (f"mount, seed {result.seed}: "
                            f"{'inserted' if m.get('inserted') else 'failed: ' + str(result.failure)}"
-                           f", {m.get('mounting_time_s', 0):.1f} s, found at {m.get('found_at', '?')}"),
+                           f", {m.get('mount_time_s', 0):.1f} s, found at {m.get('found_at', '?')}"),
                  fontsize=10)
+    return fig
+
+
+def plot_drive(result, *, title: str | None = None):
+    """A driving trial in the spirit of the paper's Fig. 8: the axial torque against the angle
+    turned with the snug point (the head seated) marked; and the axial and tangential forces
+    on the tool against time with the torquing strokes shaded.
+
+    Args:
+        result: a :class:`~screwsim.TrialResult` of task ``"drive"`` or ``"fasten"``.
+    Returns:
+        The matplotlib Figure.
+    """
+    import numpy as np
+
+    sig = result.signals
+    if "torque_angle" not in sig or "wrench" not in sig:
+        raise ValueError("result must carry 'torque_angle' and 'wrench' signals (a drive or "
+                         "fasten trial)")
+    m = result.metrics
+    fig = plt.figure(figsize=(12, 7.5))
+    # torque against angle
+    ax = fig.add_axes([0.07, 0.58, 0.40, 0.34])
+    ta = np.asarray(sig["torque_angle"]).reshape(-1, 2)
+    if len(ta):
+        ax.plot(ta[:, 0] / (2 * np.pi), ta[:, 1] * 1e3, ".", ms=1.5, color="tab:blue",
+                label="axial torque (engaged)")
+    snug = m.get("snug_angle_rad", float("nan"))
+    if np.isfinite(snug) and len(ta):
+        tq = float(np.interp(snug, ta[:, 0], ta[:, 1]))
+        ax.plot([snug / (2 * np.pi)], [tq * 1e3], "o", color="tab:red", ms=7,
+                label=f"snug: head seated ({snug / (2 * np.pi):.2f} turns)")
+    if m.get("seated"):
+        ax.axhline(m.get("final_torque_nm", 0.0) * 1e3, color="tab:green", lw=0.8, ls="--",
+                   label=f"final {m.get('final_torque_nm', 0.0):.3f} N m")
+    ax.set_xlabel("angle turned by the tool (turns)")
+    ax.set_ylabel("axial torque (mN m)")
+    ax.set_yscale("symlog", linthresh=5.0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    # torque against angle, zoomed on the run-down (before snug)
+    ax3 = fig.add_axes([0.56, 0.58, 0.40, 0.34])
+    if len(ta):
+        keep = ta[:, 0] < (snug if np.isfinite(snug) else np.inf)
+        ax3.plot(ta[keep, 0] / (2 * np.pi), ta[keep, 1] * 1e3, ".", ms=1.5, color="tab:blue")
+    ax3.set_xlabel("angle turned (turns)")
+    ax3.set_ylabel("axial torque (mN m)")
+    ax3.set_title("run-down (thread friction only)", fontsize=9)
+    ax3.grid(True, alpha=0.3)
+    # forces against time
+    t, W = sig["time"], sig["wrench"]
+    axf = fig.add_axes([0.07, 0.08, 0.89, 0.38])
+    axf.plot(t, W[:, 2], color="tab:blue", lw=0.8, label="axial (z)")
+    axf.plot(t, W[:, 0], color="tab:red", lw=0.8, label="tangential x")
+    axf.plot(t, W[:, 1], color="tab:green", lw=0.8, label="tangential y")
+    for ph in result.phases:
+        if ph.name in ("stroke", "tighten", "locate"):
+            axf.axvspan(ph.t_start, ph.t_end, color="#fdf6e3" if ph.name != "tighten"
+                        else "#e8fde9", lw=0, zorder=0)
+    axf.set_xlabel("time (s); strokes shaded (tightening in green)")
+    axf.set_ylabel("force on the tool, {w} (N)")
+    axf.set_ylim(-2, 8)
+    axf.grid(True, alpha=0.3)
+    axf.legend(loc="upper left", fontsize=8, ncol=3)
+    fig.suptitle(title or (
+        f"{result.task}, seed {result.seed}: "
+        + ("seated" if m.get("seated") else
+           (f"{m.get('iterations', 0)} iterations" if result.success
+            else f"failed: {result.failure}"))
+        + f", {m.get('strokes', 0)} strokes, mean iteration "
+        f"{m.get('mean_iteration_time_s', float('nan')):.2f} s"), fontsize=10)
     return fig

@@ -380,15 +380,15 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     d.qpos[:7] = q0
     mujoco.mj_forward(m, d)
     runner.control_point = kn.corner
-    rec.run(_hold_phase(), control_point=kn.corner)
     failure = None
     try:
+        rec.run(_hold_phase(), control_point=kn.corner)
         out = mounter.run()
     except SkillAbort as e:
         failure, out = e.failure, mounter.out
     sig = rec.signals()
     metrics = {"drive_found": bool(out.found), "inserted": False,
-               "search_passes": out.passes, "mounting_time_s": out.mount_time,
+               "search_passes": out.passes, "mount_time_s": out.mount_time,
                "found_at": out.found_at, "head_radius_m": scene.config.screw.head_radius,
                "slot_width_m": scene.config.screw.slot_width,
                "head_top_in_s_m": scene.config.screw.length + scene.config.screw.head_height}
@@ -434,6 +434,25 @@ def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "ce
         out[f"fn_{name}_min"] = float(x.min())
         out[f"fn_{name}_max"] = float(x.max())
     return out
+
+
+def _tangential_stats(rec, names=("stroke",)) -> dict:
+    """The tangential forces the controller saw (filtered F/T signal along x and y of the
+    phase's frame) in steady torquing (the same windows as :func:`_force_stats`): the largest
+    magnitude and the RMS (N)."""
+    parts = []
+    for (chunk, i) in rec._chunks:
+        ph = rec.phases[i]
+        if ph.name not in names:
+            continue
+        t = chunk[:, 0]
+        keep = (t >= ph.t_start + 0.1) & (t <= ph.t_end - 0.05)
+        parts.append(-chunk[keep, 48:50])
+    if not parts or not sum(len(x) for x in parts):
+        return {"tangential_force_max_n": float("nan"), "tangential_force_rms_n": float("nan")}
+    x = np.concatenate(parts)
+    return {"tangential_force_max_n": float(np.abs(x).max()),
+            "tangential_force_rms_n": float(np.sqrt((x ** 2).mean()))}
 
 
 def _band(stats: dict, phase: str, name: str) -> dict:
@@ -483,31 +502,45 @@ def _knowledge(setup: TrialSetup, scene) -> "object":
 
 def _drive_metrics(scene, rec, out, sig) -> dict:
     """The driving outcome, measured by the skill and by ground truth (from the first stroke
-    on: before it the screw only drops through its thread's free play)."""
+    on: before it the screw only drops through its thread's free play). ``turns`` and
+    ``advance_m`` are the screw's (truth); ``rundown_*`` the same at the end of the last stroke
+    that left the head more than 0.1 mm above its final height (a free screw's advance)."""
     sc = scene.config.screw
     names = [rec.phases[i].name for i in sig["phase"]]
     first = names.index("stroke") if "stroke" in names else 0
     sig = {k: (a[first:] if len(a) == len(names) else a) for k, a in sig.items()}
+    names = names[first:]
     R0, p0 = _true_screw_pose(sig, 0)
-    R1, p1 = _true_screw_pose(sig, -1)
-    rel = R0.T @ R1
-    turns_truth = None
-    # the screw's turn about its axis, unwrapped over the recorded samples
+    # the screw's turn about its axis (tightening positive), unwrapped over the samples
     angs = []
     for i in range(len(sig["time"])):
         R, _ = _true_screw_pose(sig, i)
         Rr = R0.T @ R
         angs.append(math.atan2(Rr[1, 0], Rr[0, 0]))
-    turns_truth = -float(np.unwrap(np.array(angs))[-1]) / (2 * math.pi)
-    advance = float((p0 - p1) @ np.array([0.0, 0.0, 1.0]))
-    del rel
+    turns = -np.unwrap(np.array(angs)) / (2 * math.pi)
+    drop = (p0[2] - sig["screw_pos"][:, 2])             # advance into the hole (world z up)
+
+    def per_turn(k):
+        return float(drop[k] / turns[k] / sc.pitch) if abs(turns[k]) > 0.05 else float("nan")
+
+    # the run-down ends 0.1 mm before the head meets the substrate: there the thread's
+    # axial free play (the screw was pressed onto its upper flanks, it now has to be pulled
+    # onto the lower ones) lets the seated screw turn ~0.2 turn without advancing
+    # -- and it is read at the ends of strokes, where the blade presses the screw onto the
+    # same flanks each time (lifting the blade out may pull it up through the free play)
+    ends = [k for k in range(len(names) - 1) if names[k] == "stroke" and names[k + 1] != "stroke"]
+    ends += [len(names) - 1] if names[-1] == "stroke" else []
+    free = [k for k in ends if drop[k] < drop.max() - 1e-4]
+    k_snug = free[-1] if free else len(names) - 1
     it = out.iteration_times
-    return {"iterations_completed": out.iterations, "strokes": out.strokes,
-            "iteration_time_s": float(np.mean(it)) if it else float("nan"),
-            "turns": turns_truth, "advance_m": advance,
-            "advance_per_turn_pitch": (advance / turns_truth / sc.pitch) if turns_truth else
-            float("nan"),
+    return {"iterations": out.iterations, "strokes": out.strokes,
+            "mean_iteration_time_s": float(np.mean(it)) if it else float("nan"),
+            "turns": float(turns[-1]), "advance_m": float(drop[-1]),
+            "advance_per_turn_pitch": per_turn(-1),
+            "rundown_turns": float(turns[k_snug]), "rundown_advance_m": float(drop[k_snug]),
+            "rundown_advance_per_turn_pitch": per_turn(k_snug),
             "seated": bool(out.seated), "snug": bool(out.snug),
+            "snug_angle_rad": float(out.snug_angle),
             "final_torque_nm": float(out.final_torque), "tool_turned_rad": out.turned}
 
 
@@ -532,10 +565,10 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     mujoco.mj_resetData(m, d)
     d.qpos[:7] = q0
     mujoco.mj_forward(m, d)
-    rec.run(C.Phase(duration=0.05, label="start"), control_point=np.zeros(3))
     drv = Driver(rec, kn, params)
     failure = None
     try:
+        rec.run(C.Phase(duration=0.05, label="start"), control_point=np.zeros(3))
         # press the blade onto the slot floor, then find the axis with a slow first turn
         drv.press()
         drv.locate_axis()
@@ -548,6 +581,7 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     stats = _force_stats(rec, names=("stroke", "tighten"))
     metrics.update(stats)
     metrics.update(_band(stats, "stroke", "axial_force"))
+    metrics.update(_tangential_stats(rec))
     success = failure is None and (out.seated if to_seat else out.iterations >= iterations)
     return TrialResult(seed=setup.seed, task="fasten" if to_seat else "drive", success=success,
                        failure=failure, sim_time_s=rec.time,
@@ -583,7 +617,7 @@ def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
     """The whole job: mount the screwdriver from the estimate (paper II), then drive the
     screw to seat and tighten it to the target torque (paper III, run to seat).
 
-    Metrics are the mounting task's (``drive_found``, ``inserted``, ``mounting_time_s``, ...)
+    Metrics are the mounting task's (``drive_found``, ``inserted``, ``mount_time_s``, ...)
     and the driving task's (``seated``, ``final_torque_nm``, ``clamp_force_n``, ...), plus
     ``driving_time_s`` (from the end of mounting to the end of tightening)."""
     from . import control as C
@@ -617,6 +651,7 @@ def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
         stats = _force_stats(rec, names=("stroke", "tighten"))
         metrics.update(stats)
         metrics.update(_band(stats, "stroke", "axial_force"))
+        metrics.update(_tangential_stats(rec))
     metrics["seated"] = bool(out.seated)
     metrics["driving_time_s"] = rec.time - t_mounted
     success = failure is None and metrics["inserted"] and out.seated

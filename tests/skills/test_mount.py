@@ -82,10 +82,10 @@ def test_paper_protocol_twenty_trials_all_found_and_inserted_under_ten_seconds_m
     table = screwsim.run_trials(range(20), task="mount", workers=2)
     assert table["drive_found"].all()
     assert table["inserted"].all(), table.loc[~table["inserted"], ["seed", "failure"]]
-    assert table["mounting_time_s"].median() <= 10.0
+    assert table["mount_time_s"].median() <= 10.0
     # the normal force held on the head at rest after touchdown: the paper's 1 +- 0.03 N
     assert table["fn_settle_min"].min() > 0.97 and table["fn_settle_max"].max() < 1.03
-    print("mount time median", table["mounting_time_s"].median(), "max", table["mounting_time_s"].max())
+    print("mount time median", table["mount_time_s"].median(), "max", table["mount_time_s"].max())
 
 
 def test_mount_plot_has_the_force_and_the_path():

@@ -141,13 +141,13 @@ def test_paper_report_puts_ours_beside_the_paper_and_never_invents_numbers():
 
     mount = pd.DataFrame({"success": [True, False], "failure": [None, "joint_limit"],
                           "drive_found": [True, True], "inserted": [True, False],
-                          "mounting_time_s": [6.0, 9.0], "sim_time_s": [6.0, 9.0],
+                          "mount_time_s": [6.0, 9.0], "sim_time_s": [6.0, 9.0],
                           "wall_time_s": [0.1, 0.2]})
     drive = pd.DataFrame({"success": [True, True], "failure": [None, None],
                           "sim_time_s": [10.0, 11.0], "wall_time_s": [0.3, 0.4]})
     text = paper_report(mount, drive, wall=1.0, workers=2)
     assert "2/2" in text and "1/2" in text and "median 7.5 s (6-9)" in text
-    assert "n/a (no drive: iteration_time_s)" in text  # not measured -> said so
+    assert "n/a (no drive: mean_iteration_time_s)" in text  # not measured -> said so
     assert "n/a (no mount: normal_force_min_n, normal_force_max_n)" in text
     assert "36.0x real time" in text and "mount: joint_limit 1" in text
     assert "15/20 (5 joint-limit failures)" in text

@@ -127,6 +127,7 @@ class DriveOutcome:
     iteration_times: list = field(default_factory=list)  # simulated s per iteration
     turned: float = 0.0               # total rotation of the tool while engaged (rad)
     snug: bool = False
+    snug_angle: float = float("nan")  # rad turned (engaged) when the head seated
     seated: bool = False              # the target torque was reached after snug
     final_torque: float = 0.0         # N m, the last stroke's final axial torque
     torque_angle: list = field(default_factory=list)  # (angle rad, torque N m) samples
@@ -259,13 +260,25 @@ class Driver:
         self.out.turned = self._angle
         return float(turned[-1])
 
+    def _cam_out_monitor(self):
+        """Ends a torquing phase when the blade rises half the slot's depth: it is climbing
+        out of the slot (cam-out), the screw having stopped following it."""
+        return _core.TravelMonitor(label="cam_out", direction=self.n,
+                                   distance=0.5 * self.kn.screw.slot_depth)
+
+    def _check_cam_out(self, res) -> None:
+        if res.outcome.label == "cam_out":
+            raise SkillAbort("cam_out", f"the blade climbed out of the slot in {res.outcome}")
+
     def stroke(self, angle: float):
         """One stroke; returns (result, reason): 'done', 'joint' or 'snug'."""
         p = self.p
         near = _core.JointLimitMonitor(label="joint_near", margin=p.joint_margin)
         snug = C.wrench_above(5, p.snug_torque, label="snug", hold_ticks=20)
-        r = self.torque_phase(angle, p.speed, label="stroke", monitors=(near, snug))
+        r = self.torque_phase(angle, p.speed, label="stroke",
+                              monitors=(near, snug, self._cam_out_monitor()))
         self.record_torque(r)
+        self._check_cam_out(r)
         self.out.strokes += 1
         label = r.outcome.label
         return r, {"joint_near": "joint", "snug": "snug"}.get(label, "done")
@@ -441,8 +454,9 @@ class Driver:
         near = _core.JointLimitMonitor(label="joint_near", margin=p.joint_margin)
         for _ in range(p.max_strokes):
             r = self.torque_phase(2 * math.pi, p.tighten_speed, label="tighten",
-                                  monitors=(target, near))
+                                  monitors=(target, near, self._cam_out_monitor()))
             self.record_torque(r)
+            self._check_cam_out(r)
             self.out.final_torque = float(r.log.F_ext_P_W[-10:, 5].mean())
             if r.outcome.label == "target":
                 self.out.seated = True
@@ -477,6 +491,7 @@ class Driver:
             r, why = self.stroke(angle)
             if why == "snug":
                 self.out.snug = True
+                self.out.snug_angle = self.out.turned
                 self.note(f"snug at {self.out.turned:.2f} rad")
                 self.refine()
                 self.tighten()

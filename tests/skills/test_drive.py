@@ -1,0 +1,98 @@
+"""The driving skill (paper III) in the full scene: the paper's driving protocol (task "drive",
+3 iterations from an inserted start) and the whole job (task "fasten": mount, run to seat,
+tighten), scored by ground truth and checked against classical screw mechanics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import screwsim
+from screwsim.trial import run_trials
+
+SEEDS = range(20)
+
+
+@pytest.fixture(scope="module")
+def drive_table():
+    return run_trials(SEEDS, task="drive", workers=2)
+
+
+@pytest.fixture(scope="module")
+def fasten_table():
+    return run_trials(SEEDS, task="fasten", workers=2)
+
+
+def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
+    t = drive_table
+    assert t["success"].all(), t.loc[~t["success"], ["seed", "failure"]]
+    assert (t["iterations"] >= 3).all()
+    # paper: ~15 s per iteration; ours from a stroke planned on the wrist's whole range
+    assert t["mean_iteration_time_s"].mean() <= 5.0
+    # a free screw advances one pitch per turn
+    np.testing.assert_allclose(t["rundown_advance_per_turn_pitch"], 1.0, atol=0.01)
+    # the axial force servo in steady torquing (0.1 s after a stroke starts to 0.05 s before
+    # it ends): the paper's band is 5 +- 0.02 N; ours is reported, and typically within 0.2 N
+    lo, hi = t["axial_force_min_n"], t["axial_force_max_n"]
+    print(f"\naxial force band per trial: median [{lo.median():.3f}, {hi.median():.3f}] N, "
+          f"extremes [{lo.min():.3f}, {hi.max():.3f}] N")
+    print(f"tangential force per trial: median max |f| "
+          f"{t['tangential_force_max_n'].median():.3f} N, RMS "
+          f"{t['tangential_force_rms_n'].median():.3f} N")
+    assert 4.8 < lo.median() and hi.median() < 5.2
+    assert (lo > 3.0).all() and (hi < 7.5).all()
+    assert t["tangential_force_max_n"].median() < 1.0
+
+
+def test_fasten_mounts_and_seats_every_screw_at_the_target_torque(fasten_table):
+    t = fasten_table
+    assert t["success"].all(), t.loc[~t["success"], ["seed", "failure"]]
+    assert t["inserted"].all() and t["seated"].all() and t["snug"].all()
+    target = screwsim.DriveParams().target_torque
+    assert (t["final_torque_nm"] >= target).all() and (t["final_torque_nm"] < 1.05 * target).all()
+    # the run-down advance equals turns x pitch
+    np.testing.assert_allclose(t["rundown_advance_per_turn_pitch"], 1.0, atol=0.01)
+    print(f"\nfasten: median mount {t['mount_time_s'].median():.2f} s, mean iteration "
+          f"{t['mean_iteration_time_s'].mean():.2f} s, median total "
+          f"{t['sim_time_s'].median():.1f} s simulated")
+
+
+def classical_tightening_torque(row, cfg: screwsim.SceneConfig) -> float:
+    """Torque to turn a clamped screw (classical screw mechanics): the power-screw relation for
+    the thread, T_t = F r_m (l + pi mu d_m sec a) / (pi d_m - mu l sec a), with the model's
+    contact radius r_m = d_m / 2 and flank angle tan a = p / (2 (c1 - c2)), plus the head's
+    bearing friction T_b = mu_b r_b F_b on the annulus' effective radius
+    r_b = 2/3 (R^3 - r^3) / (R^2 - r^2)."""
+    sc = cfg.screw
+    F, r_m, F_b = row["clamp_force_n"], row["thread_contact_radius_m"], row["bearing_load_n"]
+    d_m, mu, lead = 2 * r_m, cfg.thread_friction, sc.pitch
+    sec_a = 1.0 / math.cos(math.atan(sc.pitch / (2 * (sc.major_radius - sc.minor_radius))))
+    T_t = F * r_m * (lead + math.pi * mu * d_m * sec_a) / (math.pi * d_m - mu * lead * sec_a)
+    R, r = sc.head_radius, min(1.07 * sc.major_radius, 0.95 * sc.head_radius)
+    r_b = 2.0 / 3.0 * (R**3 - r**3) / (R**2 - r**2)
+    return T_t + cfg.bearing_friction * r_b * F_b
+
+
+def test_final_torque_against_clamp_force_follows_torque_tension(fasten_table):
+    cfg = screwsim.SceneConfig()
+    rel = []
+    for _, row in fasten_table.iterrows():
+        assert 150.0 < row["clamp_force_n"] < 400.0   # well inside the thread's 761 N
+        T = classical_tightening_torque(row, cfg)
+        rel.append(row["final_torque_nm"] / T - 1.0)
+    rel = np.array(rel)
+    print(f"\ntorque-tension: measured / classical - 1 in [{rel.min():+.3f}, {rel.max():+.3f}]")
+    assert np.abs(rel).max() < 0.10
+
+
+def test_drive_plot_shows_torque_angle_and_forces(tmp_path):
+    r = screwsim.run_trial(seed=3, task="drive")
+    fig = screwsim.plots.plot_drive(r)
+    assert len(fig.axes) == 3
+    fig.savefig(tmp_path / "drive.png")
+    assert (tmp_path / "drive.png").stat().st_size > 10_000
+    with pytest.raises(ValueError, match="torque_angle"):
+        screwsim.plots.plot_drive(screwsim.run_trial(seed=0, task="hold",
+                                                      duration=0.05))
