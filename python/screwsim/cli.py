@@ -27,13 +27,14 @@ import time
 
 import numpy as np
 
-# -- the metrics `screwsim paper` reads from the mount and drive tasks' rows --------------------
-# The skills' TrialResult.metrics must use these names (a missing column prints "n/a"):
-#   mount: drive_found (bool), inserted (bool), mount_time_s (simulated s),
-#          normal_force_min_n, normal_force_max_n (N, the signal the controller sees, sliding)
-#   drive: mean_iteration_time_s (simulated s per torquing iteration), iterations (int),
-#          seated (bool, optional), axial_force_min_n, axial_force_max_n (N, while torquing)
-PAPER_TASKS = ("mount", "drive")
+# -- the metrics `screwsim paper` reads from the mount, drive and fasten tasks' rows ------------
+# (a missing column prints "n/a"):
+#   mount: drive_found, inserted, mount_time_s (simulated s), normal_force_min_n/_max_n (N,
+#          the signal the controller sees, sliding on the head), fn_<phase>_mean/_min/_max
+#   drive: mean_iteration_time_s, iterations, axial_force_min_n/_max_n (steady torquing),
+#          tangential_force_max_n/_rms_n
+#   fasten: seated, final_torque_nm, clamp_force_n
+PAPER_TASKS = ("mount", "drive", "fasten")
 
 
 class UsageError(Exception):
@@ -75,7 +76,9 @@ def _table(rows: list[list[str]], header: list[str] | None = None, indent: str =
 
 
 def plot_trial(result, *, title: str | None = None):
-    """A figure of a trial's signals against time, one panel per signal, phases marked.
+    """A figure of a trial: :func:`screwsim.plots.plot_drive` for the driving tasks,
+    :func:`screwsim.plots.plot_mount` for mounting; else its signals against time, one panel
+    per signal, phases marked.
 
     Every entry of ``result.signals`` other than ``"time"`` with a first dimension equal to
     ``signals["time"]`` is drawn (columns as lines); phase starts are vertical lines.
@@ -85,6 +88,12 @@ def plot_trial(result, *, title: str | None = None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from . import plots
+
+    if result.task in ("drive", "fasten") and "torque_angle" in result.signals:
+        return plots.plot_drive(result, title=title)
+    if result.task == "mount":
+        return plots.plot_mount(result, title=title)
     sig = result.signals
     t = np.asarray(sig.get("time", []))
     names = [k for k, a in sig.items()
@@ -137,7 +146,16 @@ def _print_result(cfg, result) -> None:
           f"{setup.scene.drive_angle:.4f} rad, estimate off by {err * 1e3:.3f} mm")
     rows = [[p.name, f"{p.t_start:.3f}", f"{p.t_end:.3f}", p.reason, p.label]
             for p in result.phases]
-    if rows:
+    if len(rows) > 24:  # a long trial: one row per kind of phase
+        kinds: dict = {}
+        for p in result.phases:
+            k = kinds.setdefault(p.name, [0, 0.0, p.t_start])
+            k[0] += 1
+            k[1] += p.t_end - p.t_start
+        print(f"  phases      {len(rows)}, by kind")
+        print(_table([[n, str(c), f"{d:.3f}", f"{t0:.3f}"] for n, (c, d, t0) in kinds.items()],
+                     ["name", "count", "total s", "first at s"], indent="    "))
+    elif rows:
         print("  phases")
         print(_table(rows, ["name", "start s", "end s", "ended by", "label"], indent="    "))
     print(f"  outcome     {status}")
@@ -202,7 +220,8 @@ def _cmd_paper(args) -> int:
         frames[task] = run_configs(cfg.with_changes({"task": task}), seeds,
                                    workers=args.workers, progress=sys.stderr.isatty())
     wall = time.perf_counter() - t0
-    print(paper_report(frames["mount"], frames["drive"], wall=wall, workers=args.workers))
+    print(paper_report(frames["mount"], frames["drive"], wall=wall, workers=args.workers,
+                       fasten=frames["fasten"]))
     return 0
 
 
@@ -230,48 +249,108 @@ def _band(df, lo, hi, unit="N") -> str | None:
     return f"[{a.min():.4g}, {b.max():.4g}] {unit} over all trials"
 
 
-# rows of SPEC's "targets" table: (metric, paper, our target, how to read ours from the rows)
+def _phase_means(df, phases) -> str | None:
+    cols = [f"fn_{p}_mean" for p in phases if f"fn_{p}_mean" in df.columns]
+    lo = [f"fn_{p}_min" for p in phases if f"fn_{p}_min" in df.columns]
+    hi = [f"fn_{p}_max" for p in phases if f"fn_{p}_max" in df.columns]
+    if not cols:
+        return None
+    means = df[cols].stack()
+    return (f"phase means {means.min():.3f}-{means.max():.3f} N; extremes "
+            f"[{df[lo].min().min():.3g}, {df[hi].max().max():.3g}] N")
+
+
+def _slide_band(m) -> str | None:
+    if _col(m, "normal_force_min_n") is None:
+        return None
+    if m["normal_force_min_n"].notna().sum() == 0:
+        return f"not exercised: no trial slid on the head (found at touchdown in {len(m)})"
+    n = int(m["normal_force_min_n"].notna().sum())
+    return _band(m, "normal_force_min_n", "normal_force_max_n") + f" ({n} trials slid)"
+
+
+def _torquing_band(d) -> str | None:
+    if _col(d, "axial_force_min_n") is None:
+        return None
+    lo, hi = d["axial_force_min_n"], d["axial_force_max_n"]
+    return (f"median [{lo.median():.3f}, {hi.median():.3f}] N; extremes "
+            f"[{lo.min():.3g}, {hi.max():.3g}] N")
+
+
+def _tangential(d) -> str | None:
+    if _col(d, "tangential_force_max_n") is None:
+        return None
+    return (f"median max |f| {d['tangential_force_max_n'].median():.2f} N, RMS "
+            f"{d['tangential_force_rms_n'].median():.2f} N")
+
+
+def _seated(f) -> str | None:
+    if f is None or _col(f, "seated") is None:
+        return None
+    ok = f["seated"].astype(bool)
+    out = f"seated {int(ok.sum())}/{len(f)}"
+    if ok.any() and _col(f, "final_torque_nm") is not None:
+        out += f" at {f.loc[ok, 'final_torque_nm'].median():.3f} N m"
+    if _col(f, "clamp_force_n") is not None and ok.any():
+        out += f", clamp {f.loc[ok, 'clamp_force_n'].median():.0f} N"
+    return out
+
+
+def _speed(*dfs) -> str:
+    dfs = [x for x in dfs if x is not None]
+    sim = sum(x["sim_time_s"].sum() for x in dfs)
+    wall = sum(x["wall_time_s"].sum() for x in dfs)
+    return f"{sim / wall:.1f}x real time"
+
+
+# rows of SPEC's "targets" table: (metric, paper, our target, how to read ours from the rows
+# of the mount, drive and fasten tasks (m, d, f; f may be None), the columns it needs)
 PAPER_ROWS = [
     ("drive found (random trials)", "20/20", "20/20",
-     lambda m, d: _count(m, "drive_found"), "mount: drive_found"),
+     lambda m, d, f: _count(m, "drive_found"), "mount: drive_found"),
     ("tip inserted", "15/20 (5 joint-limit failures)", "20/20, >= 98 % over 200",
-     lambda m, d: _count(m, "inserted"), "mount: inserted"),
+     lambda m, d, f: _count(m, "inserted"), "mount: inserted"),
     ("mounting time (simulated)", "50-110 s", "median <= 10 s",
-     lambda m, d: _median_range(m, "mount_time_s"), "mount: mount_time_s"),
+     lambda m, d, f: _median_range(m, "mount_time_s"), "mount: mount_time_s"),
     ("one torquing iteration (simulated)", "~15 s", "<= 5 s",
-     lambda m, d: _median_range(d, "mean_iteration_time_s"), "drive: mean_iteration_time_s"),
-    ("iterations completed", "3 of 3 in 20/20", "3 of 3 in 20/20, and run-to-seat",
-     lambda m, d: None if _col(d, "iterations") is None else
-     f"3 of 3 in {int((d['iterations'] >= 3).sum())}/{len(d)}"
-     + (f", seated {_count(d, 'seated')}" if _col(d, "seated") is not None else ""),
-     "drive: iterations, seated"),
-    ("normal force while sliding", "1 +/- 0.03 N", "same band, measured",
-     lambda m, d: _band(m, "normal_force_min_n", "normal_force_max_n"),
-     "mount: normal_force_min_n, normal_force_max_n"),
+     lambda m, d, f: _median_range(d, "mean_iteration_time_s"),
+     "drive: mean_iteration_time_s"),
+    ("iterations completed", "3 of 3 in 20/20", "3 of 3 in 20/20",
+     lambda m, d, f: None if _col(d, "iterations") is None else
+     f"3 of 3 in {int((d['iterations'] >= 3).sum())}/{len(d)}", "drive: iterations"),
+    ("run to seat (mount + drive)", "-", "20/20 seated at the target torque",
+     lambda m, d, f: _seated(f), "fasten: seated"),
+    ("normal force sliding on the head", "1 +/- 0.03 N", "same band, measured",
+     lambda m, d, f: _slide_band(m), "mount: normal_force_min_n, normal_force_max_n"),
+    ("normal force sliding along the slot", "1 +/- 0.03 N", "same band, measured",
+     lambda m, d, f: _phase_means(m, ("to_boundary", "centre")),
+     "mount: fn_to_boundary_*, fn_centre_*"),
     ("axial force while torquing", "5 +/- 0.02 N", "same band, measured",
-     lambda m, d: _band(d, "axial_force_min_n", "axial_force_max_n"),
-     "drive: axial_force_min_n, axial_force_max_n"),
+     lambda m, d, f: _torquing_band(d), "drive: axial_force_min_n, axial_force_max_n"),
+    ("tangential forces while torquing", "+/- 0.03 N", "same band, measured",
+     lambda m, d, f: _tangential(d), "drive: tangential_force_max_n"),
     ("whole-trial speed (per core)", "-", ">= 50x real time",
-     lambda m, d: f"{(m['sim_time_s'].sum() + d['sim_time_s'].sum()) / (m['wall_time_s'].sum() + d['wall_time_s'].sum()):.1f}x real time",
-     "sim_time_s, wall_time_s"),
+     lambda m, d, f: _speed(m, d, f), "sim_time_s, wall_time_s"),
 ]
 
 
-def paper_report(mount, drive, *, wall: float, workers: int) -> str:
-    """The paper-vs-ours table from the mount and drive tasks' rows (DataFrames)."""
+def paper_report(mount, drive, *, wall: float, workers: int, fasten=None) -> str:
+    """The paper-vs-ours table from the mount, drive (and fasten) tasks' rows (DataFrames)."""
     rows = []
     for name, paper, target, ours, cols in PAPER_ROWS:
         try:
-            val = ours(mount, drive)
+            val = ours(mount, drive, fasten)
         except (KeyError, ValueError, ZeroDivisionError):
             val = None
         rows.append([name, paper, target, val if val is not None else f"n/a (no {cols})"])
-    out = [(f"screwsim paper: {len(mount)} mounting + {len(drive)} driving trials, "
+    runs = [f"{len(mount)} mounting", f"{len(drive)} driving"]
+    runs += [f"{len(fasten)} fastening"] if fasten is not None else []
+    out = [(f"screwsim paper: {' + '.join(runs)} trials, "
             f"{wall:.1f} s wall on {workers} worker(s)"), "",
            _table(rows, ["metric", "paper", "our target", "ours"])]
     fails = [f"{t}: " + ", ".join(f"{k} {n}" for k, n in df["failure"].value_counts().items())
-             for t, df in (("mount", mount), ("drive", drive))
-             if "failure" in df and df["failure"].notna().any()]
+             for t, df in (("mount", mount), ("drive", drive), ("fasten", fasten))
+             if df is not None and "failure" in df and df["failure"].notna().any()]
     if fails:
         out += ["", "  failures  " + "; ".join(fails)]
     return "\n".join(out)
@@ -656,10 +735,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="video frames per simulated second (default 30)")
     p.set_defaults(func=_cmd_trial)
 
-    p = sub.add_parser("paper", help="the paper's mounting + driving protocol, paper vs ours",
+    p = sub.add_parser("paper", help="the paper's mounting + driving protocol (and fastening), paper vs ours",
                        description="Run the paper's random trials of the 'mount' and 'drive' "
-                       "tasks (IV-B) and print our results beside the paper's figures and "
-                       "our targets (SPEC). Exit 1 if the tasks do not exist yet.")
+                       "tasks (IV-B), and as many of 'fasten' (mount, then run to seat), and "
+                       "print our results beside the paper's figures and our targets (SPEC). "
+                       "Exit 1 if the tasks do not exist.")
     p.add_argument("--trials", type=_int_at_least(1), default=20,
                    help="trials per task (default 20)")
     p.add_argument("--workers", type=_int_at_least(1), default=2,

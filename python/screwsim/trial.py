@@ -152,6 +152,26 @@ def _log_rows(rows: int, logged_every: int, keep_every: int) -> np.ndarray:
     return idx
 
 
+def _states_from_recorder(scene, rec, every: int | None) -> TrialStates | None:
+    """The :class:`TrialStates` of a skill's trial from its recorder's decimated rows: about one
+    state every ``every`` control ticks (None: no states)."""
+    if every is None:
+        return None
+    from .sim import PhaseLog
+
+    every = v.integer("record_states", every, low=1)
+    step = max(1, round(every / rec.decimation))
+    times, qpos, names = [], [], []
+    for chunk, i in rec._chunks:
+        idx = _log_rows(len(chunk), 1, step)
+        lg = PhaseLog(chunk[idx])
+        times.append(lg.time)
+        qpos.append(_qpos_from_log(scene.model, lg))
+        names += [rec.phases[i].name] * len(idx)
+    return TrialStates(scene=scene.config, time=np.concatenate(times),
+                       qpos=np.concatenate(qpos), phase=tuple(names))
+
+
 def states_from_phases(scene, phases, every: int, logged_every: int) -> TrialStates:
     """The :class:`TrialStates` of a trial from its phases' logs.
 
@@ -339,7 +359,8 @@ def _score_insertion(scene_cfg: SceneConfig, signals: dict, R_tool: np.ndarray,
             "tip_depth_mm": float(-rel[2] * 1e3)}
 
 
-def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> TrialResult:
+def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10,
+                record_states: int | None = None) -> TrialResult:
     """Mount the screwdriver on the screw (paper II) and score it against ground truth.
 
     The skill is told the estimate's error bound: ``params.estimate_error`` defaults to the
@@ -349,7 +370,8 @@ def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10) -> Tr
     success = failure is None and metrics["inserted"]
     return TrialResult(seed=setup.seed, task="mount", success=success, failure=failure,
                        sim_time_s=rec.time, wall_time_s=time.perf_counter() - t0,
-                       phases=list(rec.phases), metrics=metrics, signals=rec.signals())
+                       phases=list(rec.phases), metrics=metrics, signals=rec.signals(),
+                       states=_states_from_recorder(scene, rec, record_states))
 
 
 def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.0):
@@ -545,7 +567,7 @@ def _drive_metrics(scene, rec, out, sig) -> dict:
 
 
 def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False, params=None,
-                record_every: int = 10, start_inserted: bool = True) -> TrialResult:
+                record_every: int = 10, record_states: int | None = None) -> TrialResult:
     """Drive the screw from an inserted start (paper IV-A: ``iterations`` strokes, each with
     its ratchet), or run it to seat (``to_seat``)."""
     from . import _core
@@ -586,7 +608,8 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     return TrialResult(seed=setup.seed, task="fasten" if to_seat else "drive", success=success,
                        failure=failure, sim_time_s=rec.time,
                        wall_time_s=time.perf_counter() - t0, phases=list(rec.phases),
-                       metrics=metrics, signals=sig | {"torque_angle": np.array(out.torque_angle)})
+                       metrics=metrics, signals=sig | {"torque_angle": np.array(out.torque_angle)},
+                       states=_states_from_recorder(scene, rec, record_states))
 
 
 def _clamp_metrics(scene, d) -> dict:
@@ -613,7 +636,8 @@ TASKS["drive"] = _task_drive
 
 
 def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
-                 record_every: int = 10, time_limit: float = 400.0) -> TrialResult:
+                 record_every: int = 10, time_limit: float = 400.0,
+                 record_states: int | None = None) -> TrialResult:
     """The whole job: mount the screwdriver from the estimate (paper II), then drive the
     screw to seat and tighten it to the target torque (paper III, run to seat).
 
@@ -658,7 +682,8 @@ def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
     return TrialResult(seed=setup.seed, task="fasten", success=success, failure=failure,
                        sim_time_s=rec.time, wall_time_s=time.perf_counter() - t0,
                        phases=list(rec.phases), metrics=metrics,
-                       signals=sig | {"torque_angle": np.array(out.torque_angle)})
+                       signals=sig | {"torque_angle": np.array(out.torque_angle)},
+                       states=_states_from_recorder(scene, rec, record_states))
 
 
 TASKS["fasten"] = _task_fasten
