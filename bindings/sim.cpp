@@ -1,6 +1,8 @@
 // Bindings of the MuJoCo layer: adapter, robot state, monitors, force sources and the runner.
 #include <pybind11/stl.h>
 
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -8,6 +10,7 @@
 #include "screwsim/sim/adapter.hpp"
 #include "screwsim/sim/monitor.hpp"
 #include "screwsim/sim/runner.hpp"
+#include "screwsim/sim/sensor_model.hpp"
 
 namespace screwsim::bind {
 
@@ -52,6 +55,76 @@ struct PyRunner {
     return out;
   }
 };
+
+// ---- sensor model configuration: a dict with the C++ field names (sensor_model.hpp) ----------
+const char* const kSensorKeys[] = {"noise_std",  "bias",    "drift_density", "drift_time_constant",
+                                   "resolution", "cutoff_hz", "latency",     "dropout",
+                                   "q_noise_std", "qd_noise_std"};
+
+double as_number(const char* name, const py::handle& v) {
+  if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) ||
+                                        py::hasattr(v, "__float__")))
+    throw py::type_error(std::string(name) + " must be a number");
+  return v.cast<double>();
+}
+
+SensorParams sensor_params_from(const py::dict& config) {
+  SensorParams p;
+  for (const auto& item : config) {
+    const std::string key = py::str(item.first);
+    const py::handle v = item.second;
+    if (key == "noise_std") p.noise_std = as_vec<6>("noise_std", v);
+    else if (key == "bias") p.bias = as_vec<6>("bias", v);
+    else if (key == "drift_density") p.drift_density = as_vec<6>("drift_density", v);
+    else if (key == "drift_time_constant") p.drift_time_constant = as_number("drift_time_constant", v);
+    else if (key == "resolution") p.resolution = as_vec<6>("resolution", v);
+    else if (key == "cutoff_hz") p.cutoff_hz = as_number("cutoff_hz", v);
+    else if (key == "latency") p.latency = as_number("latency", v);
+    else if (key == "dropout") p.dropout = as_number("dropout", v);
+    else if (key == "q_noise_std") p.q_noise_std = as_vec<7>("q_noise_std", v);
+    else if (key == "qd_noise_std") p.qd_noise_std = as_vec<7>("qd_noise_std", v);
+    else {
+      std::string known;
+      for (const char* k : kSensorKeys) known += std::string(known.empty() ? "" : ", ") + "'" + k + "'";
+      throw py::value_error("unknown sensor parameter '" + key + "'; known: " + known);
+    }
+  }
+  return p;
+}
+
+py::dict sensor_params_to(const SensorParams& p) {
+  py::dict d;
+  d["noise_std"] = to_numpy(p.noise_std);
+  d["bias"] = to_numpy(p.bias);
+  d["drift_density"] = to_numpy(p.drift_density);
+  d["drift_time_constant"] = p.drift_time_constant;
+  d["resolution"] = to_numpy(p.resolution);
+  d["cutoff_hz"] = p.cutoff_hz;
+  d["latency"] = p.latency;
+  d["dropout"] = p.dropout;
+  d["q_noise_std"] = to_numpy(p.q_noise_std);
+  d["qd_noise_std"] = to_numpy(p.qd_noise_std);
+  return d;
+}
+
+std::uint64_t as_seed(const py::handle& seed) {
+  if (py::isinstance<py::bool_>(seed) || !py::isinstance<py::int_>(seed))
+    throw py::type_error("seed must be an integer");
+  const py::int_ i = py::reinterpret_borrow<py::int_>(seed);
+  if (i < py::int_(0) || i > py::int_(py::cast(std::numeric_limits<std::uint64_t>::max())))
+    throw py::value_error("seed must be an integer in [0, 2**64 - 1], got " + std::string(py::str(seed)));
+  return i.cast<std::uint64_t>();
+}
+
+// Rethrow the model's std::invalid_argument as ValueError with the same text.
+template <typename F>
+void configure_sensor(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
+}
 
 PhaseOptions options(double duration, int log_every) {
   if (!std::isfinite(duration) || duration <= 0.0)
@@ -147,6 +220,70 @@ void bind_sim(py::module_& m) {
                "', ticks=" + std::to_string(o.ticks) + ", t_end=" + std::to_string(o.t_end) + ")";
       });
 
+  py::class_<SensorModel>(m, "SensorModel", R"doc(Sensor faults on the F/T and encoder signals
+(sensor_model.hpp), on its own, for tests and studies without MuJoCo.
+
+SensorModel(config, sample_period, seed): config is a dict with any of the keys noise_std (6,),
+bias (6,), drift_density (6,), drift_time_constant, resolution (6,), cutoff_hz, latency (s),
+dropout, q_noise_std (7,), qd_noise_std (7,) (SI; missing keys: off).)doc")
+      .def(py::init([](const py::dict& config, double sample_period, const py::object& seed) {
+             auto* model = new SensorModel;
+             const SensorParams p = sensor_params_from(config);
+             const std::uint64_t sd = as_seed(seed);
+             configure_sensor([&] { model->configure(p, sample_period, sd); });
+             return model;
+           }),
+           py::arg("config"), py::arg("sample_period"), py::arg("seed"))
+      .def_property_readonly("config", [](const SensorModel& s) { return sensor_params_to(s.params()); })
+      .def_property_readonly("sample_period", &SensorModel::sample_period)
+      .def_property_readonly("seed", &SensorModel::seed)
+      .def_property_readonly("ft_active", &SensorModel::ft_active)
+      .def_property_readonly("encoder_active", &SensorModel::encoder_active)
+      .def_property_readonly("latency_ticks", &SensorModel::latency_ticks)
+      .def_property_readonly("samples", &SensorModel::samples)
+      .def_property_readonly("drift", [](const SensorModel& s) { return to_numpy(s.drift()); })
+      .def_property_readonly("last_dropped", &SensorModel::last_dropped)
+      .def("restart", &SensorModel::restart, "Back to the first sample (same seed).")
+      .def(
+          "sample",
+          [](SensorModel& s, const py::object& w) { return to_numpy(s.sample_wrench(as_vec<6>("wrench", w))); },
+          py::arg("wrench"), "One F/T sample: the true raw reading (6,) in, the sensor's output (6,) out.")
+      .def(
+          "sample_batch",
+          [](SensorModel& s, const py::object& obj) {
+            auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+            if (!a) throw py::type_error("wrenches must be an array of numbers");
+            if (a.ndim() != 2 || a.shape(1) != 6)
+              throw py::value_error("wrenches must have shape (n, 6), got " + shape_str(a));
+            for (py::ssize_t i = 0; i < a.size(); ++i)
+              if (!std::isfinite(a.data()[i])) throw py::value_error("wrenches must be finite");
+            const py::ssize_t n = a.shape(0);
+            py::array_t<double> out({n, static_cast<py::ssize_t>(6)});
+            const double* in = a.data();
+            double* o = out.mutable_data();
+            {
+              py::gil_scoped_release release;
+              for (py::ssize_t k = 0; k < n; ++k)
+                Eigen::Map<Vector6>(o + 6 * k) = s.sample_wrench(Eigen::Map<const Vector6>(in + 6 * k));
+            }
+            return out;
+          },
+          py::arg("wrenches"), "n consecutive F/T samples: (n, 6) in, (n, 6) out.")
+      .def(
+          "sample_joints",
+          [](SensorModel& s, long n) {
+            if (n < 1) throw py::value_error("n must be >= 1, got " + std::to_string(n));
+            py::array_t<double> dq({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(kArmDof)});
+            py::array_t<double> dqd({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(kArmDof)});
+            for (long k = 0; k < n; ++k) {
+              s.sample_joints();
+              std::copy(s.joint_error_q().data(), s.joint_error_q().data() + kArmDof, dq.mutable_data() + kArmDof * k);
+              std::copy(s.joint_error_qd().data(), s.joint_error_qd().data() + kArmDof, dqd.mutable_data() + kArmDof * k);
+            }
+            return py::make_tuple(dq, dqd);
+          },
+          py::arg("n") = 1, "n encoder samples: the errors (dq (n, 7), dqd (n, 7)) added to q and qd.");
+
   m.attr("LOG_COLUMNS") = py::cast(log_column_names());
 
   m.def(
@@ -184,6 +321,20 @@ model.opt.timestep. Keeps model and data alive.)doc")
           "Control point {p}: offset from the tip site in the tip frame {t} (m), shape (3,).")
       .def_property_readonly("adapter", [](PyRunner& r) -> MujocoAdapter& { return r.runner->adapter(); },
                              py::return_value_policy::reference_internal)
+      .def(
+          "set_sensor_model",
+          [](PyRunner& r, const py::dict& config, const py::object& seed) {
+            const SensorParams p = sensor_params_from(config);
+            const std::uint64_t sd = as_seed(seed);
+            configure_sensor([&] { r.runner->set_sensor_model(p, sd); });
+          },
+          py::arg("config"), py::arg("seed"),
+          "Sensor faults (see SensorModel) on what controllers and monitors see, sampled every tick.")
+      .def("clear_sensor_model", [](PyRunner& r) { r.runner->clear_sensor_model(); },
+           "Perfect sensors again (the default).")
+      .def_property_readonly("sensor_model", [](PyRunner& r) -> const SensorModel& {
+             return r.runner->adapter().sensor_model();
+           }, py::return_value_policy::copy, "A copy of the runner's sensor model (its config and state).")
       .def("add_force_source",
            [](PyRunner& r, const py::object& src) {
              if (!py::isinstance<ForceSource>(src)) throw py::type_error("source must be a ForceSource");

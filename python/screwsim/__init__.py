@@ -9,6 +9,7 @@ from . import control, kinematics  # control loads the core through ._native too
 from ._native import core as _core  # noqa: F401  (loads mujoco first, checks versions)
 from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
+from .sensor import SensorConfig
 from .thread import ThreadGeometry, ThreadModel, ThreadSection, ThreadWrench
 from .trial import ProtocolConfig, TrialResult, run_trial, run_trials
 
@@ -19,6 +20,7 @@ __all__ = [
     "Scene",
     "SceneConfig",
     "ScrewSpec",
+    "SensorConfig",
     "ThreadGeometry",
     "ThreadModel",
     "ThreadSection",

@@ -88,6 +88,17 @@ class PhaseLog:
         return self._block("Fw_fx", 6)
 
     @property
+    def F_ext_A_true(self) -> np.ndarray:
+        """(rows, 6) rho_a with perfect sensors, in the true {a} (truth; equals ``F_ext_A``
+        without a sensor model)."""
+        return self._block("Fa_true_fx", 6)
+
+    @property
+    def p_WP_true(self) -> np.ndarray:
+        """(rows, 3) control point with perfect encoders (truth), m."""
+        return self._block("p_true_x", 3)
+
+    @property
     def screw_position(self) -> np.ndarray:
         """(rows, 3) ground-truth screw frame origin in {w} (scoring only), m."""
         return self._block("screw_x", 3)
@@ -165,6 +176,20 @@ class Simulation:
     @control_point.setter
     def control_point(self, p) -> None:
         self.runner.control_point = p
+
+    def set_sensor_model(self, config, *, seed: int) -> None:
+        """Corrupt what controllers and monitors see with the sensor faults of ``config`` (a
+        :class:`screwsim.sensor.SensorConfig`; None: perfect sensors again), seeded by ``seed``
+        (an int >= 0, e.g. the trial's seed: same seed, bit-identical signals)."""
+        from .sensor import SensorConfig
+
+        if config is None:
+            self.runner.clear_sensor_model()
+            return
+        if not isinstance(config, SensorConfig):
+            raise TypeError(f"config must be a SensorConfig or None, got {type(config).__name__}")
+        config.latency_ticks(self.runner.control_period)  # the friendly message first
+        self.runner.set_sensor_model(config.to_core(), v.integer("seed", seed, low=0))
 
     def state(self):
         """The RobotState a controller would see now, read from the current derived quantities

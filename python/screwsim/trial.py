@@ -11,11 +11,18 @@ disc (default radius 1 mm) in the head plane. Everything random comes from one
 
 Tasks: ``"hold"`` (hold the tool above the estimated head and read the F/T sensor; a smoke
 test of the whole stack). The skills add ``"mount"``, ``"drive"`` and ``"fasten"``.
+
+Sensor faults (:class:`screwsim.sensor.SensorConfig`, ``sensor=``) are seeded by the trial's
+seed too. Determinism contract: same seed and configs, bit-identical signals whatever the
+process or the number of workers; :meth:`TrialResult.digest` (the ``digest`` column of
+:func:`run_trials`) is a hash of everything but the wall time, to compare runs.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import struct
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -24,6 +31,7 @@ import numpy as np
 
 from . import _validate as v
 from .scene import SceneConfig, build_scene
+from .sensor import SensorConfig
 
 TASKS: dict[str, Callable] = {}
 
@@ -61,9 +69,16 @@ class TrialSetup:
     seed: int
     scene: SceneConfig
     head_estimate: np.ndarray  # (3,) estimated head centre (top face) in {w}, m
+    sensor: SensorConfig | None = None  # sensor faults (None: perfect sensors), seeded by seed
+
+    def apply_sensor(self, sim) -> None:
+        """Give ``sim`` this trial's sensor model (nothing if there is none)."""
+        if self.sensor is not None and self.sensor.enabled:
+            sim.set_sensor_model(self.sensor, seed=self.seed)
 
 
-def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig) -> TrialSetup:
+def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig,
+               sensor: SensorConfig | None = None) -> TrialSetup:
     """The random part of a trial, from ``seed`` alone (deterministic)."""
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     c = np.array(protocol.head_center)
@@ -74,7 +89,7 @@ def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig) -> Trial
     a = rng.uniform(0.0, 2 * math.pi)
     estimate = head + [r * math.cos(a), r * math.sin(a), 0.0]
     cfg = scene.replace(head_position=tuple(head), drive_angle=float(angle))
-    return TrialSetup(seed=seed, scene=cfg, head_estimate=estimate)
+    return TrialSetup(seed=seed, scene=cfg, head_estimate=estimate, sensor=sensor)
 
 
 @dataclass
@@ -110,16 +125,61 @@ class TrialResult:
     signals: dict[str, np.ndarray] = field(default_factory=dict)
 
     def row(self) -> dict:
-        """The scalar fields and metrics, for one row of a table."""
+        """The scalar fields and metrics, for one row of a table, and the :meth:`digest`."""
         out = {"seed": self.seed, "task": self.task, "success": self.success,
                "failure": self.failure, "sim_time_s": self.sim_time_s,
                "wall_time_s": self.wall_time_s}
         out.update(self.metrics)
+        out["digest"] = self.digest()
         return out
 
+    def digest(self) -> str:
+        """A hash (32 hex digits) of everything in the result but the wall time: the seed,
+        task, outcome, phases, metrics and the bytes of every signal. Equal digests mean
+        bit-identical results."""
+        h = hashlib.sha256()
 
-def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
-    """Hold the tool 20 mm above the estimated head centre and read the F/T sensor."""
+        def put(x) -> None:
+            if isinstance(x, float):
+                h.update(b"f" + struct.pack("<d", x))
+            else:
+                b = repr(x).encode()
+                h.update(b"r" + struct.pack("<q", len(b)) + b)
+
+        for x in (self.seed, self.task, self.success, self.failure, float(self.sim_time_s)):
+            put(x)
+        for p in self.phases:
+            for x in (p.name, float(p.t_start), float(p.t_end), p.reason, p.label):
+                put(x)
+        for k in sorted(self.metrics):
+            put(k)
+            put(float(self.metrics[k]))
+        h.update(signals_digest(self.signals).encode())
+        return h.hexdigest()[:32]
+
+
+def signals_digest(signals: dict[str, np.ndarray]) -> str:
+    """A hash (64 hex digits) of named arrays: names, dtypes, shapes and bytes, in name order."""
+    h = hashlib.sha256()
+    for k in sorted(signals):
+        a = np.ascontiguousarray(signals[k])
+        meta = f"{k}|{a.dtype.str}|{a.shape}".encode()
+        h.update(struct.pack("<q", len(meta)) + meta)
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None) -> TrialResult:
+    """Hold the tool 20 mm above the estimated head centre and read the F/T sensor.
+
+    ``inject``: None, or a function ``inject(sim, setup)`` called once the simulation is reset,
+    before the phase: fault injection for robustness tests (force sources, model changes). It
+    must be picklable (a module-level function) for :func:`run_trials` with workers > 1.
+
+    Signals: ``time`` (n,), ``wrench`` (n, 6) rho_a as the controller saw it, ``wrench_true``
+    (n, 6) with a perfect sensor, ``tip_position`` (n, 3) true, ``q`` (n, 7) as measured.
+    Metrics use the truth.
+    """
     from . import _core
     from .kinematics import solve_ik, tool_down
     from .sim import Simulation
@@ -130,17 +190,21 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5) -> TrialResult:
     p = setup.head_estimate + [0.0, 0.0, 0.02]
     R = tool_down(tilt=scene.config.tilt)
     sim.reset(solve_ik(scene.model, p, R))
+    setup.apply_sensor(sim)
+    if inject is not None:
+        inject(sim, setup)
     res = sim.run(_core.PoseHoldController(p_ref=p, R_ref=R), duration=duration, log_every=10)
     log = res.log
-    F = log.F_ext_A
+    F = log.F_ext_A_true
     return TrialResult(
         seed=setup.seed, task="hold", success=not res.diverged,
         failure="diverged" if res.diverged else None, sim_time_s=res.t_end,
         wall_time_s=time.perf_counter() - t0,
         phases=[PhaseRecord("hold", res.t_start, res.t_end, res.reason, res.label)],
-        metrics={"tip_drift_m": float(np.linalg.norm(log.p_WP - p, axis=1).max()),
+        metrics={"tip_drift_m": float(np.linalg.norm(log.p_WP_true - p, axis=1).max()),
                  "force_norm_max_n": float(np.linalg.norm(F[:, :3], axis=1).max())},
-        signals={"time": log.time, "wrench": F, "tip_position": log.p_WP, "q": log.q},
+        signals={"time": log.time, "wrench": log.F_ext_A, "wrench_true": F,
+                 "tip_position": log.p_WP_true, "q": log.q},
     )
 
 
@@ -148,7 +212,8 @@ TASKS["hold"] = _task_hold
 
 
 def run_trial(*, seed: int, task: str = "hold", protocol: ProtocolConfig | None = None,
-              scene: SceneConfig | None = None, **task_options) -> TrialResult:
+              scene: SceneConfig | None = None, sensor: SensorConfig | None = None,
+              **task_options) -> TrialResult:
     """Run one seeded trial of ``task`` and return its :class:`TrialResult`.
 
     Args:
@@ -157,6 +222,8 @@ def run_trial(*, seed: int, task: str = "hold", protocol: ProtocolConfig | None 
         protocol: how the trial is randomized (:class:`ProtocolConfig`).
         scene: the scene's fixed parameters (:class:`~screwsim.SceneConfig`); the protocol
             overrides its head position and drive angle.
+        sensor: sensor faults (:class:`~screwsim.sensor.SensorConfig`), seeded by ``seed``;
+            None (default): perfect sensors, the paper protocol.
         **task_options: passed to the task.
     """
     seed = v.integer("seed", seed, low=0)
@@ -168,18 +235,21 @@ def run_trial(*, seed: int, task: str = "hold", protocol: ProtocolConfig | None 
         raise TypeError(f"protocol must be a ProtocolConfig, got {type(protocol).__name__}")
     if not isinstance(scene, SceneConfig):
         raise TypeError(f"scene must be a SceneConfig, got {type(scene).__name__}")
-    setup = draw_setup(seed, protocol, scene)
+    if sensor is not None and not isinstance(sensor, SensorConfig):
+        raise TypeError(f"sensor must be a SensorConfig or None, got {type(sensor).__name__}")
+    setup = draw_setup(seed, protocol, scene, sensor)
     return TASKS[task](setup, **task_options)
 
 
 def _run_row(args) -> dict:
-    seed, task, protocol, scene, options = args
-    return run_trial(seed=seed, task=task, protocol=protocol, scene=scene, **options).row()
+    seed, task, protocol, scene, sensor, options = args
+    return run_trial(seed=seed, task=task, protocol=protocol, scene=scene, sensor=sensor,
+                     **options).row()
 
 
 def run_trials(seeds: Iterable[int], *, task: str = "hold", workers: int = 1,
                protocol: ProtocolConfig | None = None, scene: SceneConfig | None = None,
-               progress: bool = False, **task_options):
+               sensor: SensorConfig | None = None, progress: bool = False, **task_options):
     """Run one trial per seed, on ``workers`` local processes; a ``pandas.DataFrame`` with one
     row per trial (:meth:`TrialResult.row`), in the order of ``seeds``. Deterministic per seed
     whatever the number of workers."""
@@ -187,7 +257,7 @@ def run_trials(seeds: Iterable[int], *, task: str = "hold", workers: int = 1,
 
     seeds = [v.integer("seed", s, low=0) for s in seeds]
     workers = v.integer("workers", workers, low=1, high=256)
-    jobs = [(s, task, protocol, scene, task_options) for s in seeds]
+    jobs = [(s, task, protocol, scene, sensor, task_options) for s in seeds]
     if workers == 1 or len(jobs) <= 1:
         rows = []
         for i, j in enumerate(jobs):

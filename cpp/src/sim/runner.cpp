@@ -8,9 +8,15 @@
 namespace screwsim {
 
 namespace {
-// A dof moving faster than this (m/s or rad/s) means the simulation has blown up.
-constexpr double kMaxSpeed = 1.0e3;
-constexpr int kWatchedWarnings[3] = {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC};
+constexpr int kWatched = 6;
+constexpr int kWatchedWarnings[kWatched] = {mjWARN_BADQPOS,     mjWARN_BADQVEL,   mjWARN_BADQACC,
+                                            mjWARN_CONTACTFULL, mjWARN_CNSTRFULL, mjWARN_BADCTRL};
+const char* const kWarningText[kWatched] = {"bad qpos (simulation reset by MuJoCo)",
+                                            "bad qvel (simulation reset by MuJoCo)",
+                                            "bad qacc (simulation reset by MuJoCo)",
+                                            "contact buffer full",
+                                            "constraint buffer full",
+                                            "bad ctrl"};
 }  // namespace
 
 const std::vector<std::string>& log_column_names() {
@@ -25,6 +31,9 @@ const std::vector<std::string>& log_column_names() {
     for (const char* c : {"screw_x", "screw_y", "screw_z", "screw_qw", "screw_qx", "screw_qy", "screw_qz"})
       n.push_back(c);
     for (int i = 0; i < kAuxSize; ++i) n.push_back("aux" + std::to_string(i));
+    for (const char* c : {"Fa_true_fx", "Fa_true_fy", "Fa_true_fz", "Fa_true_tx", "Fa_true_ty", "Fa_true_tz"})
+      n.push_back(c);
+    for (const char* c : {"p_true_x", "p_true_y", "p_true_z"}) n.push_back(c);
     return n;
   }();
   return names;
@@ -51,7 +60,7 @@ void BodyWrenchSource::apply(const mjModel*, const mjData* d, mjtNum*, mjtNum* x
 Runner::Runner(const mjModel* m, mjData* d, double control_period)
     : m_(m), d_(d), adapter_(m), control_period_(control_period), qfrc_ext_(static_cast<size_t>(m->nv)),
       qfrc_saved_(static_cast<size_t>(m->nv)), xfrc_ext_(static_cast<size_t>(6 * m->nbody)),
-      xfrc_saved_(static_cast<size_t>(6 * m->nbody)) {
+      xfrc_saved_(static_cast<size_t>(6 * m->nbody)), Mqvel_(static_cast<size_t>(m->nv)) {
   const double dt = m->opt.timestep;
   if (!(control_period > 0.0) || !std::isfinite(control_period))
     throw std::invalid_argument("control_period must be finite and > 0");
@@ -83,17 +92,16 @@ void Runner::begin(Controller& controller, const std::vector<Monitor*>& monitors
   outcome_.t_start = d_->time;
   max_ticks_ = std::lround(options.duration / control_period_);
   if (max_ticks_ < 1) max_ticks_ = 1;
-  for (int i = 0; i < 3; ++i) warnings_at_begin_[i] = d_->warning[kWatchedWarnings[i]].number;
+  for (int i = 0; i < kWatched; ++i) warnings_at_begin_[i] = d_->warning[kWatchedWarnings[i]].number;
   log_capacity_ = max_ticks_ / options.log_every + 2;
   log_.assign(static_cast<size_t>(log_capacity_ * kLogColumns), 0.0);
   log_rows_ = 0;
 }
 
 bool Runner::check_divergence() {
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < kWatched; ++i) {
     if (d_->warning[kWatchedWarnings[i]].number != warnings_at_begin_[i]) {
-      static const char* what[3] = {"bad qpos", "bad qvel", "bad qacc"};
-      outcome_.detail = std::string("MuJoCo warning: ") + what[i] + " (simulation reset by MuJoCo)";
+      outcome_.detail = std::string("MuJoCo warning: ") + kWarningText[i];
       return true;
     }
   }
@@ -107,6 +115,28 @@ bool Runner::check_divergence() {
     if (!std::isfinite(d_->qvel[i]) || std::abs(d_->qvel[i]) > kMaxSpeed) {
       outcome_.detail = "qvel[" + std::to_string(i) + "] = " + std::to_string(d_->qvel[i]) +
                         " exceeds " + std::to_string(kMaxSpeed);
+      return true;
+    }
+  }
+  // qM is that of this step's position stage; close enough to flag a blow-up
+  mj_mulM(m_, d_, Mqvel_.data(), d_->qvel);
+  double kinetic = 0.0;
+  for (int i = 0; i < m_->nv; ++i) kinetic += 0.5 * d_->qvel[i] * Mqvel_[i];
+  if (!(kinetic <= kMaxKineticEnergy)) {
+    outcome_.detail = "kinetic energy " + std::to_string(kinetic) + " J exceeds " +
+                      std::to_string(kMaxKineticEnergy) + " J";
+    return true;
+  }
+  for (int i = 0; i < d_->ncon; ++i) {
+    const mjContact& c = d_->contact[i];
+    if (c.dist < -kMaxPenetration) {
+      auto name = [this](int g) {
+        const char* n = mj_id2name(m_, mjOBJ_GEOM, g);
+        return n ? std::string(n) : "#" + std::to_string(g);
+      };
+      outcome_.detail = "contact between geoms '" + name(c.geom[0]) + "' and '" + name(c.geom[1]) +
+                        "' penetrates " + std::to_string(-c.dist * 1e3) + " mm (limit " +
+                        std::to_string(kMaxPenetration * 1e3) + " mm)";
       return true;
     }
   }
@@ -136,6 +166,8 @@ void Runner::write_log_row() {
   double aux[kAuxSize] = {0};
   controller_->aux(aux);
   for (int i = 0; i < kAuxSize; ++i) r[48 + i] = aux[i];
+  for (int i = 0; i < 6; ++i) r[56 + i] = truth_.F_ext_A[i];
+  for (int i = 0; i < 3; ++i) r[62 + i] = truth_.p_WP[i];
   ++log_rows_;
 }
 
@@ -169,6 +201,13 @@ bool Runner::tick() {
         return false;
       }
       controller_->compute(state_, control_period_, tau_);
+      if (!tau_.allFinite()) {
+        outcome_.reason = ExitReason::kDiverged;
+        outcome_.label = "diverged";
+        outcome_.detail = "controller '" + controller_->name() + "' returned a non-finite torque";
+        outcome_.t_end = d_->time;
+        return false;
+      }
       for (int i = 0; i < kArmDof; ++i) d_->ctrl[adapter_.index().arm_actuator[i]] = tau_[i];
       if (outcome_.ticks % options_.log_every == 0) write_log_row();
     }

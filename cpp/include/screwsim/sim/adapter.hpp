@@ -4,11 +4,14 @@
 
 #include <mujoco/mujoco.h>
 
+#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "screwsim/notation.hpp"
 #include "screwsim/sim/robot_state.hpp"
+#include "screwsim/sim/sensor_model.hpp"
 
 namespace screwsim {
 
@@ -59,10 +62,28 @@ class MujocoAdapter {
   // F_raw_A is what a physical sensor reads: MuJoCo's force/torque sensors, minus the
   // friction wrench that screwsim.friction applied to the tool as generalized forces
   // (which MuJoCo's sensors cannot see; see plugins.hpp).
+  //
+  // With a sensor model (set_sensor_model), the F/T reading and the joint state in `s` are the
+  // corrupted ones, and everything derived from them is too: the gravity compensation uses the
+  // measured R_WA, and with encoder noise the whole robot model (kinematics, J, M, bias) is
+  // evaluated at the measured (q, qd) on a private mjData. The sensor is sampled once per
+  // distinct d->time: reading twice at the same time gives the same sample, and a time earlier
+  // than the last sample's (a reset) restarts the sensor model from its seed.
   void read(const mjModel* m, const mjData* d, RobotState& s);
+  // The screw's pose from d, and the perfect-sensor wrench and control point of the last read().
   void read_truth(const mjData* d, SceneTruth& t) const;
 
+  // Sensor faults on the F/T and encoder signals (sensor_model.hpp), sampled every
+  // sample_period (the control period). Validates (std::invalid_argument); allocates here only.
+  void set_sensor_model(const mjModel* m, const SensorParams& params, double sample_period, std::uint64_t seed);
+  void clear_sensor_model();
+  const SensorModel& sensor_model() const { return sensor_; }
+
  private:
+  void read_robot(const mjModel* m, const mjData* kd, RobotState& s);  // all but time and F/T
+  Vector6 read_raw_wrench(const mjData* d) const;                        // true raw reading
+  Vector6 compensate(const Vector6& F_raw_A, const Matrix3& R_WA) const; // rho_a
+
   SceneIndex index_;
   ToolGravity gravity_;
   Vector3 p_TP_T_ = Vector3::Zero();
@@ -70,6 +91,13 @@ class MujocoAdapter {
   std::vector<mjtNum> jac_;     // 6 x nv (jacp then jacr)
   std::vector<mjtNum> jacdot_;  // 6 x nv
   Vector7 q_min_, q_max_, tau_max_;
+
+  SensorModel sensor_;
+  double sensor_time_ = 0.0;     // d->time of the last sample
+  bool sensor_sampled_ = false;  // a sample exists since configure
+  std::unique_ptr<mjData, void (*)(mjData*)> encoder_data_{nullptr, mj_deleteData};  // at (q~, qd~)
+  Vector6 truth_F_ext_A_ = Vector6::Zero();
+  Vector3 truth_p_WP_ = Vector3::Zero();
 };
 
 }  // namespace screwsim

@@ -44,6 +44,10 @@ struct RobotState {
 struct SceneTruth {
   Vector3 p_WS = Vector3::Zero();                    // screw frame origin, m
   Eigen::Vector4d quat_WS{1.0, 0.0, 0.0, 0.0};       // screw orientation (w x y z)
+  // what RobotState would hold with perfect sensors (sensor_model.hpp): rho_a in the true {a}
+  // and the true control point; equal to the RobotState's values when the sensor model is off
+  Vector6 F_ext_A = Vector6::Zero();
+  Vector3 p_WP = Vector3::Zero();
 };
 
 }  // namespace screwsim

@@ -11,7 +11,7 @@
 //       log row (every log_every ticks)
 //     force sources -> qfrc_applied (added for this step only, then removed)
 //     mj_step2                      actuation, constraints, force sensors, integration
-//     divergence check              MuJoCo bad-qpos/qvel/qacc warnings, non-finite state
+//     divergence check              see check_divergence() below
 //
 // The same tick() serves run() (the loop in C++, GIL released by the binding) and Python's
 // tick-by-tick stepping. Nothing is allocated per tick: buffers are sized in the constructor
@@ -20,6 +20,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,18 @@ class BodyWrenchSource final : public ForceSource {
   Vector3 force_, torque_, point_B_;
 };
 
+// Divergence: a phase ends with reason kDiverged (label "diverged", detail says why) after the
+// physics step in which any of these happens:
+//   - MuJoCo raised a warning it did not have at the phase start: bad qpos / qvel / qacc (it
+//     then resets the data), contact or constraint buffer full, bad ctrl;
+//   - a non-finite qpos or qvel, or |qvel_i| > kMaxSpeed;
+//   - kinetic energy 1/2 qvel' M qvel > kMaxKineticEnergy;
+//   - a contact deeper than kMaxPenetration (dist < -kMaxPenetration);
+// and before the step if the controller returns a non-finite torque.
+inline constexpr double kMaxSpeed = 1.0e3;          // m/s or rad/s, any dof
+inline constexpr double kMaxKineticEnergy = 1.0e3;  // J; the iiwa at full speed has < 50 J
+inline constexpr double kMaxPenetration = 1.0e-3;   // m; contacts here penetrate by micrometres
+
 // Log layout: one row per logged tick, columns in this order.
 //   0        time (s)
 //   1..7     q (rad)            8..14  qd (rad/s)        15..21 tau commanded (N m)
@@ -60,7 +73,10 @@ class BodyWrenchSource final : public ForceSource {
 //   35..40   F_ext_P_W: external wrench in {w}, torque about {p}
 //   41..43   p_WS screw (truth)  44..47 quat_WS screw (truth)
 //   48..55   controller aux values
-inline constexpr int kLogColumns = 56;
+//   56..61   rho_a with perfect sensors, in the true {a} (truth; = 29..34 with no sensor model)
+//   62..64   p_WP with perfect encoders (truth; = 22..24 with no sensor model)
+// Columns 1..40 are what the controller saw (with a sensor model: the corrupted signals).
+inline constexpr int kLogColumns = 65;
 const std::vector<std::string>& log_column_names();
 
 struct PhaseOptions {
@@ -88,6 +104,12 @@ class Runner {
   MujocoAdapter& adapter() { return adapter_; }
   int substeps() const { return substeps_; }
   double control_period() const { return control_period_; }
+
+  // Sensor faults (sensor_model.hpp), sampled every control tick; seed: the trial's.
+  void set_sensor_model(const SensorParams& params, std::uint64_t seed) {
+    adapter_.set_sensor_model(m_, params, control_period_, seed);
+  }
+  void clear_sensor_model() { adapter_.clear_sensor_model(); }
 
   void clear_force_sources() { sources_.clear(); }
   void add_force_source(ForceSource* s) { sources_.push_back(s); }
@@ -118,7 +140,7 @@ class Runner {
   double control_period_;
   int substeps_;
   std::vector<ForceSource*> sources_;
-  std::vector<mjtNum> qfrc_ext_, qfrc_saved_, xfrc_ext_, xfrc_saved_;
+  std::vector<mjtNum> qfrc_ext_, qfrc_saved_, xfrc_ext_, xfrc_saved_, Mqvel_;
 
   // phase
   Controller* controller_ = nullptr;
@@ -126,7 +148,7 @@ class Runner {
   PhaseOptions options_;
   PhaseOutcome outcome_;
   long max_ticks_ = 0;
-  int warnings_at_begin_[3] = {0, 0, 0};
+  int warnings_at_begin_[6] = {0, 0, 0, 0, 0, 0};
   RobotState state_;
   SceneTruth truth_;
   Vector7 tau_ = Vector7::Zero();
