@@ -211,6 +211,7 @@ bool Runner::tick() {
       for (int i = 0; i < kArmDof; ++i) d_->ctrl[adapter_.index().arm_actuator[i]] = tau_[i];
       if (outcome_.ticks % options_.log_every == 0) write_log_row();
     }
+    const double t_step = d_->time;
     if (!sources_.empty()) {
       // add the sources' forces for this step only; restore what the user had set
       const int nx = 6 * static_cast<int>(m_->nbody);
@@ -234,7 +235,7 @@ bool Runner::tick() {
     if (check_divergence()) {
       outcome_.reason = ExitReason::kDiverged;
       outcome_.label = "diverged";
-      outcome_.t_end = d_->time;
+      outcome_.t_end = t_step + m_->opt.timestep;  // not d->time: MuJoCo may have reset it
       ++outcome_.ticks;
       return false;
     }
