@@ -1,0 +1,53 @@
+"""Determinism: same seed + config, bit-identical results across runs and worker counts, with
+the sensor model off (the paper protocol) and on (every fault)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from determinism import assert_deterministic
+
+import screwsim
+from screwsim import SensorConfig
+from screwsim.trial import signals_digest
+
+ALL_FAULTS = SensorConfig(force_noise=0.05, torque_noise=1e-3, force_bias=(0.0, 0.0, 0.1),
+                          force_drift=0.01, drift_time_constant=2.0, force_resolution=1 / 64,
+                          filter_cutoff=100.0, latency=0.005, dropout=0.05, joint_noise=1e-4,
+                          joint_velocity_noise=1e-3)
+SEEDS = [4, 0, 9]
+
+
+@pytest.mark.parametrize("sensor", [None, ALL_FAULTS], ids=["perfect", "faulty"])
+def test_hold_trials_are_bit_identical_across_runs_and_worker_counts(sensor):
+    digests = assert_deterministic(SEEDS, task="hold", workers=(1, 2), sensor=sensor,
+                                   duration=0.2)
+    assert len(set(digests)) == len(SEEDS)  # and the seeds do differ
+
+
+def test_the_sensor_model_changes_the_signals_and_its_seed_is_the_trial_seed():
+    off = screwsim.run_trial(seed=4, duration=0.2)
+    on = screwsim.run_trial(seed=4, duration=0.2, sensor=ALL_FAULTS)
+    assert off.digest() != on.digest()
+    # what the controller saw differs; the tool still holds its pose (within 20 um)
+    np.testing.assert_allclose(on.signals["tip_position"], off.signals["tip_position"], atol=2e-5)
+    assert not np.array_equal(on.signals["wrench"], off.signals["wrench"])
+
+
+def test_the_digest_sees_every_bit_of_the_signals_and_ignores_the_wall_time():
+    r = screwsim.run_trial(seed=1, duration=0.1)
+    d = r.digest()
+    assert dataclasses.replace(r, wall_time_s=r.wall_time_s + 1.0).digest() == d
+    w = r.signals["wrench"].copy()
+    w[3, 2] = np.nextafter(w[3, 2], np.inf)
+    assert dataclasses.replace(r, signals={**r.signals, "wrench": w}).digest() != d
+    assert dataclasses.replace(r, metrics={**r.metrics, "x": 0.0}).digest() != d
+    assert dataclasses.replace(r, failure="jam").digest() != d
+    # names, dtypes and shapes count, not only the bytes
+    a = np.zeros(4)
+    assert signals_digest({"a": a}) != signals_digest({"b": a})
+    assert signals_digest({"a": a}) != signals_digest({"a": a.reshape(2, 2)})
+    assert signals_digest({"a": a}) != signals_digest({"a": a.view(np.int64)})  # same bytes
+    assert r.row()["digest"] == d and len(d) == 32
