@@ -29,6 +29,10 @@ void ValidateThreadGeometry(const ThreadGeometry& g, const std::string& name) {
     throw std::invalid_argument(name + ".minor_radius must be in (0, major_radius=" +
                                 Num(g.major_radius) + "), got " + Num(g.minor_radius));
   }
+  if (!(g.length / g.pitch <= kMaxTurns)) {
+    throw std::invalid_argument(name + ".length / " + name + ".pitch must be at most " + Num(kMaxTurns) +
+                                " turns, got " + Num(g.length / g.pitch));
+  }
 }
 
 ThreadGeometry TappedHole(const ThreadGeometry& screw, double scale, double depth) {

@@ -47,8 +47,13 @@ struct ThreadGeometry {
   }
 };
 
+// Most turns (length / pitch) a thread may have: bounds the section buffers (and keeps their
+// int sizes from overflowing; a 1 m rod of pitch 0.5 mm has 2000 turns).
+inline constexpr double kMaxTurns = 1.0e5;
+
 // Throws std::invalid_argument naming `name.field` and the allowed range when a field is not
-// finite or out of range (pitch > 0, 0 < minor_radius < major_radius, length > 0).
+// finite or out of range (pitch > 0, 0 < minor_radius < major_radius, length > 0,
+// length / pitch <= kMaxTurns).
 void ValidateThreadGeometry(const ThreadGeometry& g, const std::string& name);
 
 // The hole for a screw: radii scaled by `scale` (> 1), same pitch, the given depth (m).
