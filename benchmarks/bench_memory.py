@@ -22,7 +22,6 @@ import resource
 import time
 
 import numpy as np
-
 import screwsim
 from screwsim import SensorConfig
 from screwsim.trial import TASKS
@@ -60,17 +59,36 @@ def main(argv=None) -> None:
     ap.add_argument("--trials", type=int, default=1000)
     ap.add_argument("--every", type=int, default=50)
     ap.add_argument("--sensor", action="store_true", help="every sensor fault on")
-    ap.add_argument("--option", type=parse_option, action="append", default=[],
-                    help="a task option KEY=VALUE (repeatable)")
+    ap.add_argument(
+        "--option",
+        type=parse_option,
+        action="append",
+        default=[],
+        help="a task option KEY=VALUE (repeatable)",
+    )
     args = ap.parse_args(argv)
     options = dict(args.option)
-    sensor = SensorConfig(force_noise=0.05, torque_noise=1e-3, force_bias=(0.0, 0.0, 0.1),
-                          force_drift=0.01, force_resolution=1 / 64, filter_cutoff=100.0,
-                          latency=0.005, dropout=0.05, joint_noise=1e-4,
-                          joint_velocity_noise=1e-3) if args.sensor else None
+    sensor = (
+        SensorConfig(
+            force_noise=0.05,
+            torque_noise=1e-3,
+            force_bias=(0.0, 0.0, 0.1),
+            force_drift=0.01,
+            force_resolution=1 / 64,
+            filter_cutoff=100.0,
+            latency=0.005,
+            dropout=0.05,
+            joint_noise=1e-4,
+            joint_velocity_noise=1e-3,
+        )
+        if args.sensor
+        else None
+    )
 
-    print(f"task={args.task} trials={args.trials} sensor={'on' if sensor else 'off'} "
-          f"options={options} screwsim {screwsim.__version__}")
+    print(
+        f"task={args.task} trials={args.trials} sensor={'on' if sensor else 'off'} "
+        f"options={options} screwsim {screwsim.__version__}"
+    )
     print(f"{'trials':>7} {'RSS MiB':>9} {'objects':>9} {'seconds':>8} {'failures':>8}")
     gc.collect()
     marks = [(0, rss_kib())]
@@ -84,18 +102,26 @@ def main(argv=None) -> None:
         if (i + 1) % args.every == 0 or i + 1 == args.trials:
             gc.collect()
             marks.append((i + 1, rss_kib()))
-            print(f"{i + 1:>7} {marks[-1][1] / 1024:>9.1f} {len(gc.get_objects()):>9} "
-                  f"{time.perf_counter() - t0:>8.1f} {failures:>8}", flush=True)
+            print(
+                f"{i + 1:>7} {marks[-1][1] / 1024:>9.1f} {len(gc.get_objects()):>9} "
+                f"{time.perf_counter() - t0:>8.1f} {failures:>8}",
+                flush=True,
+            )
 
     n = np.array([m[0] for m in marks], dtype=float)
     kib = np.array([m[1] for m in marks])
     keep = n >= max(args.every, math.ceil(0.1 * args.trials))
     slope = float(np.polyfit(n[keep], kib[keep], 1)[0]) if keep.sum() >= 2 else float("nan")
     growth = slope * args.trials / 1024
-    print(f"RSS: start {kib[0] / 1024:.1f} MiB, after warm-up {kib[keep][0] / 1024:.1f} MiB, "
-          f"end {kib[-1] / 1024:.1f} MiB, peak {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.1f} MiB")
-    print(f"slope after warm-up: {slope:+.2f} KiB/trial ({growth:+.2f} MiB per {args.trials} trials)"
-          f" -> {'flat' if abs(growth) < FLAT_MIB else 'GROWING'} (threshold {FLAT_MIB} MiB)")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(
+        f"RSS: start {kib[0] / 1024:.1f} MiB, after warm-up {kib[keep][0] / 1024:.1f} MiB, "
+        f"end {kib[-1] / 1024:.1f} MiB, peak {peak:.1f} MiB"
+    )
+    print(
+        f"slope after warm-up: {slope:+.2f} KiB/trial ({growth:+.2f} MiB per {args.trials} trials)"
+        f" -> {'flat' if abs(growth) < FLAT_MIB else 'GROWING'} (threshold {FLAT_MIB} MiB)"
+    )
     print(f"{args.trials} trials in {time.perf_counter() - t0:.1f} s, {failures} failed")
 
 

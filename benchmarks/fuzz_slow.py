@@ -22,8 +22,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 STAT = re.compile(r"^(?P<test>\S+::\S+):\s*$")
-COUNTS = re.compile(r"(?P<ok>\d+) passing examples?, (?P<bad>\d+) failing examples?, "
-                    r"(?P<invalid>\d+) invalid examples?")
+COUNTS = re.compile(
+    r"(?P<ok>\d+) passing examples?, (?P<bad>\d+) failing examples?, "
+    r"(?P<invalid>\d+) invalid examples?"
+)
 PHASE = re.compile(r"during (?P<phase>\w+) phase \((?P<s>[\d.]+) seconds\)")
 
 
@@ -34,17 +36,28 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     env = dict(os.environ, HYPOTHESIS_PROFILE="slow", SCREWSIM_FUZZ_EXAMPLES=str(args.examples))
-    cmd = [sys.executable, "-m", "pytest", *sorted(str(p) for p in (ROOT / "tests/robust").glob("test_fuzz_*.py")),
-           "-q", "-p", "no:cacheprovider", "--hypothesis-show-statistics",
-           # hypothesis formats failing examples with libcst where installed, whose old
-           # versions import a deprecated mypy_extensions API (an error under filterwarnings)
-           "-W", "ignore:mypy_extensions.TypedDict is deprecated:DeprecationWarning"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pytest",
+        *sorted(str(p) for p in (ROOT / "tests/robust").glob("test_fuzz_*.py")),
+        "-q",
+        "-p",
+        "no:cacheprovider",
+        "--hypothesis-show-statistics",
+        # hypothesis formats failing examples with libcst where installed, whose old
+        # versions import a deprecated mypy_extensions API (an error under filterwarnings)
+        "-W",
+        "ignore:mypy_extensions.TypedDict is deprecated:DeprecationWarning",
+    ]
     if args.k:
         cmd += ["-k", args.k]
-    print("$ HYPOTHESIS_PROFILE=slow SCREWSIM_FUZZ_EXAMPLES=%d %s" % (args.examples, " ".join(cmd[2:])),
-          flush=True)
+    print(
+        f"$ HYPOTHESIS_PROFILE=slow SCREWSIM_FUZZ_EXAMPLES={args.examples} {' '.join(cmd[2:])}",
+        flush=True,
+    )
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
     out = proc.stdout + proc.stderr
 
@@ -71,8 +84,8 @@ def main(argv=None) -> int:
     for t, (ok, bad, inv, s) in rows.items():
         print(f"{t:<{width}}  {ok:>8} {bad:>8} {inv:>8} {s:>8.1f}")
     tot = [sum(r[i] for r in rows.values()) for i in range(3)]
-    print(f"{'TOTAL (' + str(len(rows)) + ' properties)':<{width}}  {tot[0]:>8} {tot[1]:>8} {tot[2]:>8}"
-          f" {wall:>8.1f}")
+    total = f"TOTAL ({len(rows)} properties)"
+    print(f"{total:<{width}}  {tot[0]:>8} {tot[1]:>8} {tot[2]:>8} {wall:>8.1f}")
     summary = [line for line in out.splitlines() if re.search(r"\d+ (passed|failed)", line)]
     print(summary[-1] if summary else "(no pytest summary)")
     return proc.returncode

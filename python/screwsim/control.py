@@ -449,7 +449,9 @@ class Log:
     ``quat_WP`` (n, 4) w x y z; ``F_ext_A`` (n, 6) rho_a in {a} (raw); ``F_ext_P_W`` (n, 6) in
     {w} about {p} (raw); ``aux`` (n, 8); for hybrid phases ``rho_F`` (n, 6) = the filtered wrench
     on the tool in {f} that the force loops saw, ``position_error`` (n,) m and
-    ``orientation_error`` (n,) rad. ``log["q3"]`` gives any column of ``LOG_COLUMNS``.
+    ``orientation_error`` (n,) rad; ``F_ext_A_true`` (n, 6) and ``p_WP_true`` (n, 3): rho_a and
+    p_WP with perfect sensors (truth, for scoring; see screwsim.sensor). ``log["q3"]`` gives any
+    column of ``LOG_COLUMNS``.
     """
 
     def __init__(self, data: np.ndarray, columns=None):
@@ -481,6 +483,8 @@ class Log:
     F_ext_A = property(lambda self: self._block("Fa_fx", 6))
     F_ext_P_W = property(lambda self: self._block("Fw_fx", 6))
     aux = property(lambda self: self._block("aux0", 8))
+    F_ext_A_true = property(lambda self: self._block("Fa_true_fx", 6))  # perfect sensor (truth)
+    p_WP_true = property(lambda self: self._block("p_true_x", 3))       # perfect encoders (truth)
     rho_F = property(lambda self: self._block("aux0", 6))
     position_error = property(lambda self: self["aux6"])
     orientation_error = property(lambda self: self["aux7"])

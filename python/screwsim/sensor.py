@@ -93,8 +93,14 @@ class SensorConfig:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        for name in ("force_noise", "torque_noise", "force_drift", "torque_drift",
-                     "force_resolution", "torque_resolution"):
+        for name in (
+            "force_noise",
+            "torque_noise",
+            "force_drift",
+            "torque_drift",
+            "force_resolution",
+            "torque_resolution",
+        ):
             set_(self, name, _axes(name, getattr(self, name), 3))
         for name in ("force_bias", "torque_bias"):
             set_(self, name, _axes(name, getattr(self, name), 3, signed=True))
@@ -121,8 +127,10 @@ class SensorConfig:
         ticks = self.latency / control_period
         n = round(ticks)
         if abs(ticks - n) > 1e-6 * max(1.0, ticks):
-            raise ValueError(f"latency must be a whole number of control periods "
-                             f"({control_period} s), got {self.latency}")
+            raise ValueError(
+                f"latency must be a whole number of control periods "
+                f"({control_period} s), got {self.latency}"
+            )
         return n
 
     def to_core(self) -> dict:

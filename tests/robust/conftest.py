@@ -22,9 +22,22 @@ for _helpers in ("thread", "control"):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / _helpers))
 
 _QUIET = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much]
-settings.register_profile("ci", max_examples=40, derandomize=True, deadline=None, database=None,
-                          suppress_health_check=_QUIET, print_blob=True)
-settings.register_profile("slow", max_examples=int(os.environ.get("SCREWSIM_FUZZ_EXAMPLES", 10000)),
-                          derandomize=False, deadline=None, database=None,
-                          suppress_health_check=_QUIET, print_blob=True)
+settings.register_profile(
+    "ci",
+    max_examples=40,
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=_QUIET,
+    print_blob=True,
+)
+settings.register_profile(
+    "slow",
+    max_examples=int(os.environ.get("SCREWSIM_FUZZ_EXAMPLES", "10000")),
+    derandomize=False,
+    deadline=None,
+    database=None,
+    suppress_health_check=_QUIET,
+    print_blob=True,
+)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))

@@ -13,12 +13,12 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 
 import numpy as np
-
 import screwsim
 
 
-def assert_deterministic(seeds: Iterable[int], *, task: str = "hold",
-                         workers: Sequence[int] = (1, 2), **run_kwargs) -> list[str]:
+def assert_deterministic(
+    seeds: Iterable[int], *, task: str = "hold", workers: Sequence[int] = (1, 2), **run_kwargs
+) -> list[str]:
     """Run each seed twice with ``run_trial`` here, then all of them with ``run_trials`` for each
     worker count; assert that every run of a seed has the same signals and digest. Returns the
     digests, in the order of ``seeds``. ``run_kwargs`` go to both (protocol, scene, sensor and
@@ -32,7 +32,8 @@ def assert_deterministic(seeds: Iterable[int], *, task: str = "hold",
         for name in first.signals:
             a, b = np.asarray(first.signals[name]), np.asarray(again.signals[name])
             assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), (
-                f"seed {seed}: signal {name!r} differs between two runs in one process")
+                f"seed {seed}: signal {name!r} differs between two runs in one process"
+            )
         assert first.digest() == again.digest(), f"seed {seed}: digest differs between runs"
         digests.append(first.digest())
     for n in workers:

@@ -7,23 +7,30 @@ import dataclasses
 
 import numpy as np
 import pytest
-from determinism import assert_deterministic
-
 import screwsim
+from determinism import assert_deterministic
 from screwsim import SensorConfig
 from screwsim.trial import signals_digest
 
-ALL_FAULTS = SensorConfig(force_noise=0.05, torque_noise=1e-3, force_bias=(0.0, 0.0, 0.1),
-                          force_drift=0.01, drift_time_constant=2.0, force_resolution=1 / 64,
-                          filter_cutoff=100.0, latency=0.005, dropout=0.05, joint_noise=1e-4,
-                          joint_velocity_noise=1e-3)
+ALL_FAULTS = SensorConfig(
+    force_noise=0.05,
+    torque_noise=1e-3,
+    force_bias=(0.0, 0.0, 0.1),
+    force_drift=0.01,
+    drift_time_constant=2.0,
+    force_resolution=1 / 64,
+    filter_cutoff=100.0,
+    latency=0.005,
+    dropout=0.05,
+    joint_noise=1e-4,
+    joint_velocity_noise=1e-3,
+)
 SEEDS = [4, 0, 9]
 
 
 @pytest.mark.parametrize("sensor", [None, ALL_FAULTS], ids=["perfect", "faulty"])
 def test_hold_trials_are_bit_identical_across_runs_and_worker_counts(sensor):
-    digests = assert_deterministic(SEEDS, task="hold", workers=(1, 2), sensor=sensor,
-                                   duration=0.2)
+    digests = assert_deterministic(SEEDS, task="hold", workers=(1, 2), sensor=sensor, duration=0.2)
     assert len(set(digests)) == len(SEEDS)  # and the seeds do differ
 
 

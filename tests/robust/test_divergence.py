@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
 import screwsim
 from screwsim import SceneConfig, _core
 from screwsim.kinematics import solve_ik, tool_down
@@ -50,7 +49,9 @@ def test_a_huge_kinetic_energy_diverges_before_any_speed_limit():
     sim.data.qvel[:7] = 100.0  # rad/s, below the 1e3 speed limit
     res = sim.run(ctl, duration=0.5)
     assert res.diverged and res.ticks == 1
-    assert res.detail.startswith("kinetic energy ") and res.detail.endswith(" J exceeds 1000.000000 J")
+    assert res.detail.startswith("kinetic energy ") and res.detail.endswith(
+        " J exceeds 1000.000000 J"
+    )
 
 
 def test_a_deep_contact_penetration_diverges():
@@ -85,15 +86,23 @@ def blow_up_odd_seeds(sim, setup):
     """Fault injection (picklable for worker processes): a 1e12 N push on odd seeds."""
     if setup.seed % 2:
         body = sim.model.body("screwdriver").id
-        sim.runner.add_force_source(_core.BodyWrenchSource(
-            model=sim.model, body=body, force=[0.0, 0.0, 1e12], torque=[0, 0, 0], point=[0, 0, 0]))
+        sim.runner.add_force_source(
+            _core.BodyWrenchSource(
+                model=sim.model,
+                body=body,
+                force=[0.0, 0.0, 1e12],
+                torque=[0, 0, 0],
+                point=[0, 0, 0],
+            )
+        )
 
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_sweep_carries_on_after_a_diverged_trial(workers):
     seeds = [0, 1, 2, 3]
-    table = screwsim.run_trials(seeds, task="hold", workers=workers, inject=blow_up_odd_seeds,
-                                duration=0.2)
+    table = screwsim.run_trials(
+        seeds, task="hold", workers=workers, inject=blow_up_odd_seeds, duration=0.2
+    )
     assert list(table["seed"]) == seeds
     assert table["failure"].fillna("none").tolist() == ["none", "diverged", "none", "diverged"]
     assert list(table["success"]) == [True, False, True, False]

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
-
 from screwsim import _core
 from screwsim import control as C
 
@@ -22,18 +21,23 @@ def floats(lo, hi):
 
 
 def log_uniform(lo, hi):
-    return floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0 ** e)
+    return floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0**e)
 
 
 def random_rotation(rng) -> np.ndarray:
     q = rng.normal(size=4)
     w, x, y, z = q / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 # ---- strategies ------------------------------------------------------------------------------
+
 
 @st.composite
 def robot_states(draw, n=1):
@@ -56,11 +60,23 @@ def robot_states(draw, n=1):
     states, t = [], 0.0
     for _ in range(n):
         qd = rng.normal(size=7) * speed
-        states.append(_core.make_robot_state(
-            q=rng.uniform(q_min, q_max), qd=qd, M=M, bias=rng.normal(size=7) * 30,
-            J_WP=J, Jdot_qd_WP=rng.normal(size=6) * speed, p_WP=rng.uniform(-1, 1, 3),
-            R_WP=random_rotation(rng), F_ext_P_W=rng.normal(size=6) * wrench, q_min=q_min,
-            q_max=q_max, tau_max=rng.uniform(5.0, 320.0, 7), time=t))
+        states.append(
+            _core.make_robot_state(
+                q=rng.uniform(q_min, q_max),
+                qd=qd,
+                M=M,
+                bias=rng.normal(size=7) * 30,
+                J_WP=J,
+                Jdot_qd_WP=rng.normal(size=6) * speed,
+                p_WP=rng.uniform(-1, 1, 3),
+                R_WP=random_rotation(rng),
+                F_ext_P_W=rng.normal(size=6) * wrench,
+                q_min=q_min,
+                q_max=q_max,
+                tau_max=rng.uniform(5.0, 320.0, 7),
+                time=t,
+            )
+        )
         t += 1e-3
     return states
 
@@ -87,10 +103,13 @@ def impedance_gains(draw, stable):
     diverged)."""
     m_o = draw(axis_gains(0.01, 100.0))
     if not stable:
-        return C.ImpedanceGains(m_o=m_o, k_d=draw(axis_gains(0.0, 1e4)), k_s=draw(axis_gains(0.0, 1e4)))
+        return C.ImpedanceGains(
+            m_o=m_o, k_d=draw(axis_gains(0.0, 1e4)), k_s=draw(axis_gains(0.0, 1e4))
+        )
     m = np.broadcast_to(np.asarray(m_o, dtype=float), (6,))
-    return C.ImpedanceGains(m_o=m_o, k_d=draw(floats(0.0, 500.0)) * m,
-                            k_s=draw(floats(0.0, 2.5e5)) * m)
+    return C.ImpedanceGains(
+        m_o=m_o, k_d=draw(floats(0.0, 500.0)) * m, k_s=draw(floats(0.0, 2.5e5)) * m
+    )
 
 
 @st.composite
@@ -98,54 +117,81 @@ def phases(draw, stable=False):
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     modes = tuple(draw(st.lists(st.sampled_from(C.MODES), min_size=6, max_size=6)))
     frame = draw(st.sampled_from(["world", "pose", "start"]))
-    frame = {"world": C.TaskFrame.world(),
-             "pose": C.TaskFrame.from_pose(random_rotation(rng), rng.uniform(-1, 1, 3)),
-             "start": C.TaskFrame.at_control_point()}[frame]
+    frame = {
+        "world": C.TaskFrame.world(),
+        "pose": C.TaskFrame.from_pose(random_rotation(rng), rng.uniform(-1, 1, 3)),
+        "start": C.TaskFrame.at_control_point(),
+    }[frame]
     kind = draw(st.sampled_from(["hold", "line", "rotation"]))
     offset = rng.normal(size=6) * draw(st.sampled_from([0.0, 1e-3]))
     if kind == "hold":
         motion = C.Motion.hold(offset=offset)
     elif kind == "line":  # (a blend longer than distance / speed is rejected)
         distance, speed = draw(log_uniform(1e-4, 0.1)), draw(log_uniform(1e-4, 0.5))
-        motion = C.Motion.line(direction=rng.normal(size=3), distance=distance, speed=speed,
-                               blend=draw(floats(0.0, 1.0)) * min(0.2, distance / speed),
-                               offset=offset)
+        motion = C.Motion.line(
+            direction=rng.normal(size=3),
+            distance=distance,
+            speed=speed,
+            blend=draw(floats(0.0, 1.0)) * min(0.2, distance / speed),
+            offset=offset,
+        )
     else:
         angle, speed = draw(floats(-6.3, 6.3)), draw(log_uniform(1e-3, 3.0))
-        motion = C.Motion.rotation(axis=rng.normal(size=3), angle=angle, speed=speed,
-                                   blend=draw(floats(0.0, 1.0)) * min(0.3, abs(angle) / speed),
-                                   offset=offset)
+        motion = C.Motion.rotation(
+            axis=rng.normal(size=3),
+            angle=angle,
+            speed=speed,
+            blend=draw(floats(0.0, 1.0)) * min(0.3, abs(angle) / speed),
+            offset=offset,
+        )
     use_estimate = draw(st.booleans())
     return C.Phase(
-        frame=frame, modes=modes, motion=motion, force=rng.normal(size=6) * draw(floats(0.0, 10.0)),
-        force_ramp=draw(floats(0.0, 1.0)), duration=1.0, position=draw(position_gains()),
+        frame=frame,
+        modes=modes,
+        motion=motion,
+        force=rng.normal(size=6) * draw(floats(0.0, 10.0)),
+        force_ramp=draw(floats(0.0, 1.0)),
+        duration=1.0,
+        position=draw(position_gains()),
         impedance=draw(impedance_gains(stable)),
-        force_gains=C.ForceGains(ki=draw(axis_gains(0.0, 10.0)), kp=draw(axis_gains(0.0, 10.0)),
-                                 kv=draw(axis_gains(0.0, 100.0)),
-                                 integral_limit=draw(st.one_of(st.just(math.inf), floats(1e-3, 10.0)))),
-        admittance=C.AdmittanceGains(M_o=draw(axis_gains(0.01, 100.0)), K_d=draw(axis_gains(0.0, 1e4)),
-                                     K_s=draw(axis_gains(0.0, 1e4))),
-        null_space=C.NullSpace(posture=draw(st.booleans()), k=draw(floats(0.0, 100.0)),
-                               d=draw(floats(0.0, 20.0)),
-                               projector=draw(st.sampled_from(sorted(C._PROJECTOR)))),
+        force_gains=C.ForceGains(
+            ki=draw(axis_gains(0.0, 10.0)),
+            kp=draw(axis_gains(0.0, 10.0)),
+            kv=draw(axis_gains(0.0, 100.0)),
+            integral_limit=draw(st.one_of(st.just(math.inf), floats(1e-3, 10.0))),
+        ),
+        admittance=C.AdmittanceGains(
+            M_o=draw(axis_gains(0.01, 100.0)),
+            K_d=draw(axis_gains(0.0, 1e4)),
+            K_s=draw(axis_gains(0.0, 1e4)),
+        ),
+        null_space=C.NullSpace(
+            posture=draw(st.booleans()),
+            k=draw(floats(0.0, 100.0)),
+            d=draw(floats(0.0, 20.0)),
+            projector=draw(st.sampled_from(sorted(C._PROJECTOR))),
+        ),
         orientation=draw(st.sampled_from(sorted(C._ORIENTATION))),
         dynamics=draw(st.sampled_from(sorted(C._DYNAMICS))),
         wrench_feedforward=tuple(draw(st.lists(st.booleans(), min_size=6, max_size=6))),
         force_filter_hz=draw(st.one_of(st.just(0.0), log_uniform(0.1, 500.0))),
         screw_pitch=draw(st.one_of(st.just(0.0), log_uniform(1e-4, 3e-3))),
-        admittance_uses_estimate=use_estimate, blend_time=draw(floats(0.0, 0.1)),
-        saturate=draw(st.booleans()), label="fuzz")
+        admittance_uses_estimate=use_estimate,
+        blend_time=draw(floats(0.0, 0.1)),
+        saturate=draw(st.booleans()),
+        label="fuzz",
+    )
 
 
 def controller_of(phase, rng_seed=0):
     est = None
     if phase.admittance_uses_estimate:
-        est = _core.ConstantWrenchEstimate(
-            wrench=np.random.default_rng(rng_seed).normal(size=6))
+        est = _core.ConstantWrenchEstimate(wrench=np.random.default_rng(rng_seed).normal(size=6))
     return phase.controller(state=C.new_state(), estimate=est), est
 
 
 # ---- valid input -----------------------------------------------------------------------------
+
 
 @given(phases(), robot_states(n=4))
 def test_hybrid_law_gives_finite_torques_within_the_limits(phase, states):
@@ -188,8 +234,15 @@ def test_joint_pd_is_its_equation(states, data):
 def test_pose_hold_gives_finite_torques(states, data):
     rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
     g = [data.draw(floats(0.0, 1e4)) for _ in range(5)]
-    ctl = _core.PoseHoldController(p_ref=rng.uniform(-1, 1, 3), R_ref=random_rotation(rng),
-                                   kp_lin=g[0], kd_lin=g[1], kp_rot=g[2], kd_rot=g[3], d_null=g[4])
+    ctl = _core.PoseHoldController(
+        p_ref=rng.uniform(-1, 1, 3),
+        R_ref=random_rotation(rng),
+        kp_lin=g[0],
+        kd_lin=g[1],
+        kp_rot=g[2],
+        kd_rot=g[3],
+        d_null=g[4],
+    )
     for s in states:
         assert np.all(np.isfinite(ctl.compute(s, 1e-3)))
     assert np.all(np.isfinite(ctl.aux()))
@@ -207,8 +260,10 @@ def test_null_space_and_task_torques_are_finite_and_consistent(states, data):
     # dynamically consistent: no task acceleration, J M^-1 tau_null = 0
     J, M = s.J_WP, s.M
     leak = J @ np.linalg.solve(M, tau_n)
-    assert np.linalg.norm(leak) <= 1e-6 * (np.linalg.norm(J, 2) * np.linalg.norm(
-        np.linalg.solve(M, tau_n)) + 1e-12) + 1e-9
+    assert (
+        np.linalg.norm(leak)
+        <= 1e-6 * (np.linalg.norm(J, 2) * np.linalg.norm(np.linalg.solve(M, tau_n)) + 1e-12) + 1e-9
+    )
     a = np.array(data.draw(st.lists(floats(-10.0, 10.0), min_size=6, max_size=6)))
     W = np.array(data.draw(st.lists(floats(-10.0, 10.0), min_size=6, max_size=6)))
     for form in (_core.TaskDynamicsForm.OPERATIONAL_SPACE, _core.TaskDynamicsForm.PSEUDOINVERSE):
@@ -242,11 +297,17 @@ def test_rotation_exp_and_log_are_inverse_below_pi(axis, angle):
     np.testing.assert_allclose(_core.rotation_log(R), v, atol=1e-7)
 
 
-@given(floats(-math.pi, math.pi), floats(-math.pi / 2 + 1e-3, math.pi / 2 - 1e-3),
-       floats(-math.pi, math.pi))
+@given(
+    floats(-math.pi, math.pi),
+    floats(-math.pi / 2 + 1e-3, math.pi / 2 - 1e-3),
+    floats(-math.pi, math.pi),
+)
 def test_euler_zyx_round_trips_away_from_its_singularity(gamma, beta, alpha):
-    R = _core.rotation_exp([alpha * 0, 0, alpha]) @ _core.rotation_exp([0, beta, 0]) @ \
-        _core.rotation_exp([gamma, 0, 0])
+    R = (
+        _core.rotation_exp([alpha * 0, 0, alpha])
+        @ _core.rotation_exp([0, beta, 0])
+        @ _core.rotation_exp([gamma, 0, 0])
+    )
     gba = _core.euler_zyx_from_rotation(R)
     np.testing.assert_allclose(gba, [gamma, beta, alpha], atol=1e-6)
     assert np.all(np.isfinite(_core.euler_zyx_rate_matrix(gba)))
@@ -268,8 +329,9 @@ def test_screw_coupling_maps_are_finite(states, pitch):
     assume(abs(gba[1]) < math.pi / 2 - 1e-3)
     abg = gba[::-1]
     assert np.all(np.isfinite(_core.screw_zeta(p_HoPo_H=s.p_WP, R_HP=s.R_WP)))
-    assert np.all(np.isfinite(_core.screw_coupled_jacobian(J_H=s.J_WP, alpha_beta_gamma=abg,
-                                                           pitch=pitch)))
+    assert np.all(
+        np.isfinite(_core.screw_coupled_jacobian(J_H=s.J_WP, alpha_beta_gamma=abg, pitch=pitch))
+    )
     assert np.all(np.isfinite(_core.screw_sigma(pitch)))
 
 
@@ -318,8 +380,11 @@ def test_a_bad_gain_raises_the_documented_value_error(key, data):
         value = np.ones(6) if how == "one_axis" else v
         if how == "one_axis":
             value[i] = v
-        rule = {">=": "must be finite and >= 0", ">": "must be finite and > 0",
-                "limit": "must be > 0 (inf: no limit)"}[kind]
+        rule = {
+            ">=": "must be finite and >= 0",
+            ">": "must be finite and > 0",
+            "limit": "must be > 0 (inf: no limit)",
+        }[kind]
         expected = "^" + re.escape(f"{name}[{i}] {rule}, got ") + r"(\S+)$"
     with pytest.raises(ValueError) as e:
         C.Phase(**{attr: cls(**{field: value})})
@@ -341,12 +406,14 @@ def test_a_negative_phase_setting_raises_the_documented_value_error(name, v):
     with pytest.raises(ValueError) as e:
         C.Phase(**{name: -v})
     msg = str(e.value)
-    assert msg.startswith(SCALARS[name]) and float(msg[len(SCALARS[name]):]) == -v
+    assert msg.startswith(SCALARS[name]) and float(msg[len(SCALARS[name]) :]) == -v
 
 
 @given(st.sampled_from(["force_filter_hz", "blend_time", "force_ramp", "screw_pitch"]))
 def test_a_nan_phase_setting_is_rejected_by_name(name):
-    with pytest.raises(ValueError, match=f"^{name} must be a finite number in \\[-inf, inf\\], got nan$"):
+    with pytest.raises(
+        ValueError, match=f"^{name} must be a finite number in \\[-inf, inf\\], got nan$"
+    ):
         C.Phase(**{name: math.nan})
 
 
@@ -359,15 +426,19 @@ def test_joint_pd_rejects_bad_gains_and_sizes(name, i, v, data):
         _core.JointPDController(**kw)
     n = data.draw(st.integers(0, 12).filter(lambda k: k != 7))
     kw[name] = np.ones(n)
-    with pytest.raises(ValueError, match="^" + re.escape(f"{name} must have shape (7,), got ({n},)") + "$"):
+    with pytest.raises(
+        ValueError, match="^" + re.escape(f"{name} must have shape (7,), got ({n},)") + "$"
+    ):
         _core.JointPDController(**kw)
     kw[name] = np.full(7, math.nan)
     with pytest.raises(ValueError, match=f"^{name} must be finite$"):
         _core.JointPDController(**kw)
 
 
-@given(st.sampled_from(["kp_lin", "kd_lin", "kp_rot", "kd_rot", "d_null"]),
-       st.sampled_from([-1.0, -1e-12, math.nan, math.inf]))
+@given(
+    st.sampled_from(["kp_lin", "kd_lin", "kp_rot", "kd_rot", "d_null"]),
+    st.sampled_from([-1.0, -1e-12, math.nan, math.inf]),
+)
 def test_pose_hold_rejects_bad_gains(name, value):
     with pytest.raises(ValueError, match=f"^{name} must be finite and >= 0, got "):
         _core.PoseHoldController(p_ref=np.zeros(3), R_ref=np.eye(3), **{name: value})
@@ -381,12 +452,26 @@ def test_pose_hold_rejects_a_non_rotation(entries):
         _core.PoseHoldController(p_ref=np.zeros(3), R_ref=R)
 
 
-@given(st.sampled_from(["q", "qd", "bias", "q_min", "q_max", "tau_max"]),
-       st.integers(0, 12).filter(lambda k: k != 7), st.booleans())
+@given(
+    st.sampled_from(["q", "qd", "bias", "q_min", "q_max", "tau_max"]),
+    st.integers(0, 12).filter(lambda k: k != 7),
+    st.booleans(),
+)
 def test_robot_state_construction_checks_shapes_and_finiteness(name, n, nan):
-    kw = dict(q=np.zeros(7), qd=np.zeros(7), M=np.eye(7), bias=np.zeros(7), J_WP=np.zeros((6, 7)),
-              Jdot_qd_WP=np.zeros(6), p_WP=np.zeros(3), R_WP=np.eye(3), F_ext_P_W=np.zeros(6),
-              q_min=-np.ones(7), q_max=np.ones(7), tau_max=np.ones(7))
+    kw = {
+        "q": np.zeros(7),
+        "qd": np.zeros(7),
+        "M": np.eye(7),
+        "bias": np.zeros(7),
+        "J_WP": np.zeros((6, 7)),
+        "Jdot_qd_WP": np.zeros(6),
+        "p_WP": np.zeros(3),
+        "R_WP": np.eye(3),
+        "F_ext_P_W": np.zeros(6),
+        "q_min": -np.ones(7),
+        "q_max": np.ones(7),
+        "tau_max": np.ones(7),
+    }
     if nan:
         kw[name] = np.full(7, math.nan)
         message = f"{name} must be finite"

@@ -18,9 +18,8 @@ import pytest
 import shapely
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
-from thread_poses import exact_overlap_area, polygon_area_centroid, rotation, tilted
-
 from screwsim import ThreadGeometry, ThreadModel, _core
+from thread_poses import exact_overlap_area, polygon_area_centroid, rotation, tilted
 
 
 def floats(lo, hi, **kw):
@@ -28,10 +27,11 @@ def floats(lo, hi, **kw):
 
 
 def log_uniform(lo, hi):
-    return floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0 ** e)
+    return floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0**e)
 
 
 # ---- strategies ------------------------------------------------------------------------------
+
 
 @st.composite
 def geometries(draw):
@@ -49,10 +49,14 @@ def models(draw, friction=None, damping=None):
     top = min(1.2, 0.999 * g.major_radius / g.minor_radius)
     hole = g.tapped_hole(scale=draw(floats(1.001, top)), depth=g.length * draw(floats(0.3, 2.0)))
     return ThreadModel(
-        g, hole, stiffness=draw(log_uniform(1e5, 1e12)),
+        g,
+        hole,
+        stiffness=draw(log_uniform(1e5, 1e12)),
         friction=draw(floats(0.0, 2.0)) if friction is None else friction,
         damping=draw(st.one_of(st.just(0.0), floats(0.0, 100.0))) if damping is None else damping,
-        sections=draw(st.integers(1, 48)), slip_velocity=draw(log_uniform(1e-6, 1e-2)))
+        sections=draw(st.integers(1, 48)),
+        slip_velocity=draw(log_uniform(1e-6, 1e-2)),
+    )
 
 
 @st.composite
@@ -62,8 +66,9 @@ def poses(draw, model):
     its bottom), axial play, a lateral offset, and a tilt up to 0.1 rad about a point of the
     screw axis, such that offset + tilt x (distance to the farther end) <= (c1 - c2) / 2."""
     g = model.screw
-    X = model.centred_pose(draw(floats(-1.0, g.turns + 1.0)),
-                           axial_offset=draw(floats(-0.5, 0.5)) * g.pitch)
+    X = model.centred_pose(
+        draw(floats(-1.0, g.turns + 1.0)), axial_offset=draw(floats(-0.5, 0.5)) * g.pitch
+    )
     budget = 0.5 * (g.major_radius - g.minor_radius)
     offset = draw(floats(0.0, 1.0)) * budget
     a = draw(floats(0.0, 2 * math.pi))
@@ -84,9 +89,11 @@ def wild_poses(draw, model):
     assume(np.linalg.norm(q) > 0.1)
     w, x, y, z = q / np.linalg.norm(q)
     X = np.eye(4)
-    X[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                 [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                 [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+    X[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ]
     span = 2.0 * model.screw.length + model.screw.major_radius
     X[:3, 3] = [draw(floats(-span, span)) for _ in range(3)]
     return X
@@ -111,6 +118,7 @@ def oracle_area(screw_profile, hole_profile):
 
 
 # ---- valid input -----------------------------------------------------------------------------
+
 
 @given(geometries())
 def test_valid_geometry_has_finite_derived_quantities(g):
@@ -153,8 +161,9 @@ def test_wrench_is_finite_with_consistent_by_products(data):
     assert d.normal_sum >= 0 and d.friction_sum >= 0 and d.overlap_volume >= 0 and d.pieces >= 0
     assert d.friction_sum <= model.friction * d.normal_sum * (1 + 1e-12) + 1e-300
     if model.damping == 0.0:
-        assert d.normal_sum == pytest.approx(model.stiffness * d.overlap_volume, rel=1e-12,
-                                             abs=1e-300)
+        assert d.normal_sum == pytest.approx(
+            model.stiffness * d.overlap_volume, rel=1e-12, abs=1e-300
+        )
     if d.pieces == 0:
         assert d.overlap_volume == 0.0
     if d.normal_sum == 0.0:  # no piece, or damping cancelling a separating piece's force
@@ -214,7 +223,9 @@ BAD = [0.0, -1e-3, -math.inf, math.inf, math.nan]
 def test_bad_geometry_raises_naming_the_field(field, value):
     kw = {"pitch": 1.3e-3, "major_radius": 5e-3, "minor_radius": 3.8e-3, "length": 0.02}
     kw[field] = value
-    with pytest.raises(ValueError, match=f"^{field} must be a finite number in \\(0.0, inf\\], got "):
+    with pytest.raises(
+        ValueError, match=f"^{field} must be a finite number in \\(0.0, inf\\], got "
+    ):
         ThreadGeometry(**kw)
     kw["minor_radius"] = 3.8e-3
     with pytest.raises(ValueError, match=f"^screw.{field} must be a finite number > 0, got "):
@@ -226,22 +237,36 @@ def test_bad_geometry_raises_naming_the_field(field, value):
 def test_a_minor_radius_outside_zero_to_major_is_rejected(c1, ratio):
     c2 = c1 * ratio if ratio > 0.0 else -c1
     assume(not 0.0 < c2 < c1)
-    with pytest.raises(ValueError, match=re.escape(f"minor_radius must be in (0, major_radius={c1!r})")):
+    with pytest.raises(
+        ValueError, match=re.escape(f"minor_radius must be in (0, major_radius={c1!r})")
+    ):
         ThreadGeometry(pitch=1e-3, major_radius=c1, minor_radius=c2, length=0.02)
 
 
 @given(log_uniform(1e-16, 1e-7))
 def test_more_turns_than_the_buffers_allow_is_rejected_not_a_crash(pitch):
     g = ThreadGeometry(pitch=pitch, major_radius=5e-3, minor_radius=3.8e-3, length=0.02)
-    with pytest.raises(ValueError, match=r"^screw.length / screw.pitch must be at most 100000 "
-                                         r"turns, got "):
+    with pytest.raises(
+        ValueError,
+        match=r"^screw.length / screw.pitch must be at most 100000 "
+        r"turns, got ",
+    ):
         ThreadModel(g)
 
 
 SETTINGS = {
-    "stiffness": ([0.0, -1.0, math.inf, math.nan], "stiffness must be a finite number in (0.0, inf]"),
-    "friction": ([-0.1, 10.5, math.nan, math.inf], "friction must be a finite number in [0.0, 10.0]"),
-    "slip_velocity": ([0.0, -1e-4, math.nan], "slip_velocity must be a finite number in (0.0, inf]"),
+    "stiffness": (
+        [0.0, -1.0, math.inf, math.nan],
+        "stiffness must be a finite number in (0.0, inf]",
+    ),
+    "friction": (
+        [-0.1, 10.5, math.nan, math.inf],
+        "friction must be a finite number in [0.0, 10.0]",
+    ),
+    "slip_velocity": (
+        [0.0, -1e-4, math.nan],
+        "slip_velocity must be a finite number in (0.0, inf]",
+    ),
     "damping": ([-1.0, math.inf, math.nan], "damping must be a finite number in [0.0, inf]"),
     "sections": ([0, -3, 100001, 2**31], "sections must be an integer in [1, 100000]"),
 }
@@ -266,8 +291,11 @@ def test_a_pose_of_the_wrong_shape_is_rejected(shape):
         PAPER_MODEL.wrench(np.zeros(shape))
 
 
-@given(st.lists(floats(-2.0, 2.0), min_size=16, max_size=16), st.integers(0, 15),
-       st.sampled_from([math.nan, math.inf, -math.inf, None]))
+@given(
+    st.lists(floats(-2.0, 2.0), min_size=16, max_size=16),
+    st.integers(0, 15),
+    st.sampled_from([math.nan, math.inf, -math.inf, None]),
+)
 def test_a_non_rigid_or_non_finite_pose_is_rejected(entries, k, bad):
     X = np.array(entries).reshape(4, 4)
     if bad is not None:
@@ -276,8 +304,11 @@ def test_a_non_rigid_or_non_finite_pose_is_rejected(entries, k, bad):
             PAPER_MODEL.wrench(X)
         return
     R = X[:3, :3]
-    rigid = (np.abs(X[3] - [0, 0, 0, 1]).max() <= 1e-9 and np.abs(R.T @ R - np.eye(3)).max() <= 1e-6
-             and np.linalg.det(R) > 0)
+    rigid = (
+        np.abs(X[3] - [0, 0, 0, 1]).max() <= 1e-9
+        and np.abs(R.T @ R - np.eye(3)).max() <= 1e-6
+        and np.linalg.det(R) > 0
+    )
     assume(not rigid)
     with pytest.raises(ValueError, match=r"^X_hs must be a (homogeneous|rigid) transform"):
         PAPER_MODEL.wrench(X)

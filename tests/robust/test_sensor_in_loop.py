@@ -14,7 +14,6 @@ import textwrap
 import mujoco
 import numpy as np
 import pytest
-
 import screwsim
 from screwsim import SensorConfig, _core
 from screwsim import control as C
@@ -69,13 +68,15 @@ def test_monitors_see_the_biased_reading():
 
 
 def test_controllers_see_the_corrupted_wrench_and_the_log_keeps_the_truth():
-    sim, p, R = hold_sim()
+    sim, _, _ = hold_sim()
     cfg = SensorConfig(force_noise=0.05, force_bias=(0.2, -0.1, 0.3), latency=0.004)
     sim.set_sensor_model(cfg, seed=9)
     # a hybrid phase in {w}: its aux0..5 are the wrench its force loops saw (unfiltered here)
     phase = C.Phase(force_filter_hz=0.0, duration=0.3)
     log = sim.run(phase.controller(), duration=0.3).log
     assert log.aux[:-1, :6].tobytes() == log.F_ext_P_W[:-1].tobytes()
+    np.testing.assert_array_equal(C.Log(log.data).F_ext_A_true, log.F_ext_A_true)
+    np.testing.assert_array_equal(C.Log(log.data).p_WP_true, log.p_WP_true)
     err = log.F_ext_A[10:, :3] - log.F_ext_A_true[10:, :3]  # after the reset's first sample
     np.testing.assert_allclose(err.mean(axis=0), [-0.2, 0.1, -0.3], atol=0.01)
     np.testing.assert_allclose(err.std(axis=0), 0.05, rtol=0.1)
@@ -89,8 +90,11 @@ def test_a_force_step_reaches_the_controller_exactly_latency_ticks_after_the_tru
     for _ in range(20):
         sim.tick()
     body = sim.model.body("screwdriver").id
-    sim.runner.add_force_source(_core.BodyWrenchSource(
-        model=sim.model, body=body, force=[0.0, 0.0, 5.0], torque=[0, 0, 0], point=[0, 0, 0.288]))
+    sim.runner.add_force_source(
+        _core.BodyWrenchSource(
+            model=sim.model, body=body, force=[0.0, 0.0, 5.0], torque=[0, 0, 0], point=[0, 0, 0.288]
+        )
+    )
     while sim.tick():
         pass
     log = sim.result().log
@@ -103,7 +107,7 @@ def test_a_force_step_reaches_the_controller_exactly_latency_ticks_after_the_tru
     # the delayed signal is the true one shifted: the same reading, with the compensation of
     # the current pose (the arm barely moves: within 1 mN)
     n = len(log) - 1
-    np.testing.assert_allclose(log.F_ext_A[ticks:n], log.F_ext_A_true[:n - ticks], atol=1e-3)
+    np.testing.assert_allclose(log.F_ext_A[ticks:n], log.F_ext_A_true[: n - ticks], atol=1e-3)
 
 
 def test_encoder_noise_is_added_to_q_and_qd_and_the_robot_model_follows_the_measured_q():
@@ -139,21 +143,41 @@ def test_encoder_noise_is_added_to_q_and_qd_and_the_robot_model_follows_the_meas
 
 
 def test_the_encoder_path_with_zero_error_is_mujocos_own_robot_model_bit_for_bit():
-    sim, p, R = hold_sim(tilt=0.3)
+    sim, _, _ = hold_sim(tilt=0.3)
     sim.data.qvel[:7] = 0.1
     mujoco.mj_forward(sim.model, sim.data)
     s0 = sim.state()
     # errors of 1e-300 rad vanish in q + dq: the private copy is evaluated at the true state
     sim.set_sensor_model(SensorConfig(joint_noise=1e-300, joint_velocity_noise=1e-300), seed=1)
     s1 = sim.state()
-    for k in ("q", "qd", "M", "bias", "J_WP", "Jdot_qd_WP", "V_WP", "p_WP", "R_WP", "p_WA",
-              "R_WA", "F_raw_A", "F_ext_A", "F_ext_P_W"):
+    for k in (
+        "q",
+        "qd",
+        "M",
+        "bias",
+        "J_WP",
+        "Jdot_qd_WP",
+        "V_WP",
+        "p_WP",
+        "R_WP",
+        "p_WA",
+        "R_WA",
+        "F_raw_A",
+        "F_ext_A",
+        "F_ext_P_W",
+    ):
         assert getattr(s0, k).tobytes() == getattr(s1, k).tobytes(), k
 
 
 def test_the_sensor_is_sampled_once_per_tick_and_reset_replays_it():
-    cfg = SensorConfig(force_noise=0.05, torque_noise=1e-3, force_drift=0.01, dropout=0.1,
-                       latency=0.003, joint_noise=1e-4)
+    cfg = SensorConfig(
+        force_noise=0.05,
+        torque_noise=1e-3,
+        force_drift=0.01,
+        dropout=0.1,
+        latency=0.003,
+        joint_noise=1e-4,
+    )
 
     def run(extra_reads):
         sim, p, R = hold_sim()
@@ -172,15 +196,18 @@ def test_the_sensor_is_sampled_once_per_tick_and_reset_replays_it():
     # going back in time (a reset) restarts the sensor from its seed
     sim.reset(solve_ik(sim.model, p, R))
     again = sim.run(hold(p, R), duration=0.1).log.data
-    assert again.tobytes() == plain[:len(again)].tobytes()
+    assert again.tobytes() == plain[: len(again)].tobytes()
 
 
 def test_bad_sensor_configs_raise_clear_errors():
     sim, _, _ = hold_sim()
     with pytest.raises(TypeError, match="config must be a SensorConfig or None, got dict"):
         sim.set_sensor_model({"noise_std": [0.1] * 6}, seed=0)
-    with pytest.raises(ValueError, match=r"latency must be a whole number of control periods "
-                                         r"\(0.001 s\), got 0.0025"):
+    with pytest.raises(
+        ValueError,
+        match=r"latency must be a whole number of control periods "
+        r"\(0.001 s\), got 0.0025",
+    ):
         sim.set_sensor_model(SensorConfig(latency=0.0025), seed=0)
     with pytest.raises(ValueError, match=r"seed must be an integer in \[0, inf\], got -2"):
         sim.set_sensor_model(SensorConfig(force_noise=0.1), seed=-2)
@@ -188,20 +215,46 @@ def test_bad_sensor_configs_raise_clear_errors():
         screwsim.run_trial(seed=0, sensor=0.05)
 
 
-@pytest.mark.parametrize("kwargs, exc, message", [
-    ({"force_noise": -0.01}, ValueError, "force_noise must be a finite number in [0.0, inf], got -0.01"),
-    ({"force_noise": (0.1, 0.1)}, ValueError, "force_noise must have shape (3,), got (2,)"),
-    ({"torque_resolution": (0, -1e-3, 0)}, ValueError,
-     "torque_resolution must be >= 0 on every axis, got [0.0, -0.001, 0.0]"),
-    ({"force_bias": math.nan}, ValueError, "force_bias must be a finite number in [-inf, inf], got nan"),
-    ({"force_bias": True}, TypeError, "force_bias must be a number or a sequence of 3 numbers, got bool"),
-    ({"torque_noise": "0.1"}, TypeError, "torque_noise must be a real number, got str"),
-    ({"drift_time_constant": 0.0}, ValueError, "drift_time_constant must be > 0 (inf: a random walk), got 0.0"),
-    ({"filter_cutoff": -5.0}, ValueError, "filter_cutoff must be a finite number in [0.0, inf], got -5.0"),
-    ({"latency": 1.5}, ValueError, "latency must be a finite number in [0.0, 1.0], got 1.5"),
-    ({"dropout": 1.0}, ValueError, "dropout must be a finite number in [0.0, 1.0), got 1.0"),
-    ({"joint_noise": [1e-4] * 6}, ValueError, "joint_noise must have shape (7,), got (6,)"),
-])
+@pytest.mark.parametrize(
+    "kwargs, exc, message",
+    [
+        (
+            {"force_noise": -0.01},
+            ValueError,
+            "force_noise must be a finite number in [0.0, inf], got -0.01",
+        ),
+        ({"force_noise": (0.1, 0.1)}, ValueError, "force_noise must have shape (3,), got (2,)"),
+        (
+            {"torque_resolution": (0, -1e-3, 0)},
+            ValueError,
+            "torque_resolution must be >= 0 on every axis, got [0.0, -0.001, 0.0]",
+        ),
+        (
+            {"force_bias": math.nan},
+            ValueError,
+            "force_bias must be a finite number in [-inf, inf], got nan",
+        ),
+        (
+            {"force_bias": True},
+            TypeError,
+            "force_bias must be a number or a sequence of 3 numbers, got bool",
+        ),
+        ({"torque_noise": "0.1"}, TypeError, "torque_noise must be a real number, got str"),
+        (
+            {"drift_time_constant": 0.0},
+            ValueError,
+            "drift_time_constant must be > 0 (inf: a random walk), got 0.0",
+        ),
+        (
+            {"filter_cutoff": -5.0},
+            ValueError,
+            "filter_cutoff must be a finite number in [0.0, inf], got -5.0",
+        ),
+        ({"latency": 1.5}, ValueError, "latency must be a finite number in [0.0, 1.0], got 1.5"),
+        ({"dropout": 1.0}, ValueError, "dropout must be a finite number in [0.0, 1.0), got 1.0"),
+        ({"joint_noise": [1e-4] * 6}, ValueError, "joint_noise must have shape (7,), got (6,)"),
+    ],
+)
 def test_sensor_config_validates_every_field(kwargs, exc, message):
     with pytest.raises(exc) as e:
         SensorConfig(**kwargs)
@@ -209,8 +262,13 @@ def test_sensor_config_validates_every_field(kwargs, exc, message):
 
 
 def test_sensor_config_maps_to_the_native_fields():
-    cfg = SensorConfig(force_noise=(0.01, 0.02, 0.03), torque_noise=1e-3, force_bias=0.1,
-                       latency=0.005, joint_noise=1e-4)
+    cfg = SensorConfig(
+        force_noise=(0.01, 0.02, 0.03),
+        torque_noise=1e-3,
+        force_bias=0.1,
+        latency=0.005,
+        joint_noise=1e-4,
+    )
     core = cfg.to_core()
     assert core["noise_std"] == (0.01, 0.02, 0.03, 1e-3, 1e-3, 1e-3)
     assert core["bias"] == (0.1,) * 3 + (0.0,) * 3
@@ -264,16 +322,24 @@ CHILD = textwrap.dedent("""
 """)
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None or not sys.platform.startswith("linux"),
-                    reason="needs gcc and glibc")
+@pytest.mark.skipif(
+    shutil.which("gcc") is None or not sys.platform.startswith("linux"),
+    reason="needs gcc and glibc",
+)
 def test_the_loop_with_every_sensor_fault_on_does_not_allocate(tmp_path):
     src = tmp_path / "shim.c"
     src.write_text(SHIM)
     lib = tmp_path / "libshim.so"
     subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(src)], check=True)
     env = dict(os.environ, LD_PRELOAD=str(lib))
-    out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True,
-                         check=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
     few, many = map(int, out.stdout.split()[-2:])
     # 5000 more ticks: any per-tick allocation would add >= 5000
     assert many - few < 50, (few, many)

@@ -8,7 +8,6 @@ import re
 
 import numpy as np
 import pytest
-
 from screwsim import SensorConfig, _core
 
 DT = 1e-3
@@ -130,8 +129,9 @@ def test_random_walk_drift_grows_as_q_sqrt_t():
     np.testing.assert_allclose(steps.std(axis=0), q * math.sqrt(DT), rtol=0.01)
     assert np.all(np.abs(steps.mean(axis=0)) < 5 * q * math.sqrt(DT / n))
     # across 400 trials (seeds), the drift after 1 s has sd q sqrt(1 s)
-    ends = np.array([model(seed=s, drift_density=q).sample_batch(np.zeros((1000, 6)))[-1]
-                     for s in range(400)])
+    ends = np.array(
+        [model(seed=s, drift_density=q).sample_batch(np.zeros((1000, 6)))[-1] for s in range(400)]
+    )
     np.testing.assert_allclose(ends.std(axis=0), q, rtol=0.12)  # sd of the estimate: 3.5 %
 
 
@@ -140,7 +140,7 @@ def test_ornstein_uhlenbeck_drift_is_stationary_with_sd_q_sqrt_tau_over_2():
     d = model(drift_density=[q] * 6, drift_time_constant=tau).sample_batch(np.zeros((n, 6)))
     sd = q * math.sqrt(tau / 2)
     # n dt / tau = 8000 correlation times: sd of the estimate ~ 1 / sqrt(8000) = 1.1 %
-    np.testing.assert_allclose(d[n // 10:].std(axis=0), sd, rtol=0.05)
+    np.testing.assert_allclose(d[n // 10 :].std(axis=0), sd, rtol=0.05)
     a = math.exp(-DT / tau)
     for i in range(6):
         assert np.corrcoef(d[:-1, i], d[1:, i])[0, 1] == pytest.approx(a, abs=2e-3)
@@ -157,8 +157,14 @@ def test_encoder_noise_has_the_configured_sigmas_and_q_and_qd_are_independent():
 
 
 def test_same_seed_same_samples_other_seed_other_samples_and_restart_replays():
-    cfg = dict(noise_std=[0.05] * 6, drift_density=[0.01] * 6, dropout=0.1, latency=0.003,
-               cutoff_hz=50.0, resolution=[1e-3] * 6)
+    cfg = {
+        "noise_std": [0.05] * 6,
+        "drift_density": [0.01] * 6,
+        "dropout": 0.1,
+        "latency": 0.003,
+        "cutoff_hz": 50.0,
+        "resolution": [1e-3] * 6,
+    }
     w = np.random.default_rng(5).normal(size=(2000, 6))
     a = model(seed=11, **cfg).sample_batch(w)
     b_model = model(seed=11, **cfg)
@@ -184,32 +190,53 @@ def test_each_random_component_has_its_own_stream():
     np.testing.assert_allclose(doubled - W0, 2 * (noise_only - W0), rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("config, message", [
-    ({"noise_std": [0.1, 0.1, -0.1, 0, 0, 0]}, "noise_std[2] must be finite and >= 0, got -0.1"),
-    ({"bias": [0, 0, 0, math.inf, 0, 0]}, "bias must be finite"),
-    ({"bias": [0, 0, 0]}, "bias must have shape (6,), got (3,)"),
-    ({"resolution": [0, 0, 0, 0, 0, -1e-3]}, "resolution[5] must be finite and >= 0, got -0.001"),
-    ({"drift_time_constant": 0.0}, "drift_time_constant must be > 0 (inf: a random walk), got 0"),
-    ({"drift_time_constant": math.nan},
-     "drift_time_constant must be > 0 (inf: a random walk), got nan"),
-    ({"cutoff_hz": -1.0}, "cutoff_hz must be finite and >= 0, got -1"),
-    ({"latency": 0.0025}, "latency (0.0025 s) must be a whole number of samples of 0.001 s"),
-    ({"latency": 2.0}, "latency must be <= 1 s, got 2"),
-    ({"latency": -0.001}, "latency must be finite and >= 0, got -0.001"),
-    ({"dropout": 1.0}, "dropout must be a probability in [0, 1), got 1"),
-    ({"q_noise_std": [1e-4] * 6}, "q_noise_std must have shape (7,), got (6,)"),
-    ({"qd_noise_std": [0, 0, 0, 0, 0, 0, math.nan]}, "qd_noise_std must be finite"),
-    ({"sigma": 0.1}, "unknown sensor parameter 'sigma'; known: 'noise_std', 'bias', "
-                     "'drift_density', 'drift_time_constant', 'resolution', 'cutoff_hz', "
-                     "'latency', 'dropout', 'q_noise_std', 'qd_noise_std'"),
-])
+@pytest.mark.parametrize(
+    "config, message",
+    [
+        (
+            {"noise_std": [0.1, 0.1, -0.1, 0, 0, 0]},
+            "noise_std[2] must be finite and >= 0, got -0.1",
+        ),
+        ({"bias": [0, 0, 0, math.inf, 0, 0]}, "bias must be finite"),
+        ({"bias": [0, 0, 0]}, "bias must have shape (6,), got (3,)"),
+        (
+            {"resolution": [0, 0, 0, 0, 0, -1e-3]},
+            "resolution[5] must be finite and >= 0, got -0.001",
+        ),
+        (
+            {"drift_time_constant": 0.0},
+            "drift_time_constant must be > 0 (inf: a random walk), got 0",
+        ),
+        (
+            {"drift_time_constant": math.nan},
+            "drift_time_constant must be > 0 (inf: a random walk), got nan",
+        ),
+        ({"cutoff_hz": -1.0}, "cutoff_hz must be finite and >= 0, got -1"),
+        ({"latency": 0.0025}, "latency (0.0025 s) must be a whole number of samples of 0.001 s"),
+        ({"latency": 2.0}, "latency must be <= 1 s, got 2"),
+        ({"latency": -0.001}, "latency must be finite and >= 0, got -0.001"),
+        ({"dropout": 1.0}, "dropout must be a probability in [0, 1), got 1"),
+        ({"q_noise_std": [1e-4] * 6}, "q_noise_std must have shape (7,), got (6,)"),
+        ({"qd_noise_std": [0, 0, 0, 0, 0, 0, math.nan]}, "qd_noise_std must be finite"),
+        (
+            {"sigma": 0.1},
+            (
+                "unknown sensor parameter 'sigma'; known: 'noise_std', 'bias', "
+                "'drift_density', 'drift_time_constant', 'resolution', 'cutoff_hz', "
+                "'latency', 'dropout', 'q_noise_std', 'qd_noise_std'"
+            ),
+        ),
+    ],
+)
 def test_native_model_rejects_bad_parameters_with_exact_messages(config, message):
     with pytest.raises(ValueError, match="^" + re.escape(message) + "$"):
         _core.SensorModel(config, DT, 0)
 
 
 def test_native_model_rejects_bad_seeds_and_batches():
-    with pytest.raises(ValueError, match=re.escape("seed must be an integer in [0, 2**64 - 1], got -1")):
+    with pytest.raises(
+        ValueError, match=re.escape("seed must be an integer in [0, 2**64 - 1], got -1")
+    ):
         _core.SensorModel({}, DT, -1)
     with pytest.raises(TypeError, match="seed must be an integer"):
         _core.SensorModel({}, DT, 1.5)
