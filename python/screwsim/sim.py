@@ -193,7 +193,8 @@ class Simulation:
 
     def state(self):
         """The RobotState a controller would see now, read from the current derived quantities
-        of ``data`` (valid after :meth:`reset` or a phase)."""
+        of ``data`` (valid after :meth:`reset` or a phase). With a sensor model, the corrupted
+        sample of the current time (reading again at the same time gives the same sample)."""
         return self.runner.adapter.read(self.model, self.data)
 
     def run(self, controller, *, monitors: Sequence = (), duration: float,

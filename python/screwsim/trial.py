@@ -251,8 +251,10 @@ def run_trials(seeds: Iterable[int], *, task: str = "hold", workers: int = 1,
                protocol: ProtocolConfig | None = None, scene: SceneConfig | None = None,
                sensor: SensorConfig | None = None, progress: bool = False, **task_options):
     """Run one trial per seed, on ``workers`` local processes; a ``pandas.DataFrame`` with one
-    row per trial (:meth:`TrialResult.row`), in the order of ``seeds``. Deterministic per seed
-    whatever the number of workers."""
+    row per trial (:meth:`TrialResult.row`, with its ``digest``), in the order of ``seeds``.
+    Deterministic per seed whatever the number of workers. ``protocol``, ``scene``, ``sensor``
+    and ``task_options`` as for :func:`run_trial` (picklable, for workers > 1). A trial that
+    diverges is a row with ``failure="diverged"``; the sweep carries on."""
     import pandas as pd
 
     seeds = [v.integer("seed", s, low=0) for s in seeds]
