@@ -24,6 +24,11 @@ inline double HolePhase(const ThreadGeometry& hole, double phi) {
   return ph;
 }
 
+// Smallest region area made a force element (m^2): below it 1 / area, taken for the centroid
+// in AddPieceForces, overflows to inf (a subnormal area of 1e-316 m^2 gave a NaN wrench; found
+// by fuzzing). Such a region would carry less than k * 1e-250 m^3 of force.
+constexpr double kMinPieceArea = 1e-250;
+
 // Turns each penetration region into one force element (paper III-A): its centroid q in {s}
 // coordinates (stored as area (q - o), o = -R^T p_HoSo being the same for every section), its
 // area, k * volume, and the flank slope of the screw segment under the centroid. The elements
@@ -50,7 +55,7 @@ struct PieceCollector {
   }
 
   void EndRegion() {
-    if (area > 0.0 && mr > 0.0) {
+    if (area > kMinPieceArea && mr > 0.0) {
       // the segment under the centroid: z_c = mz / area <= seg_z[seg + 1]
       int seg = first_seg;
       while (seg < last_seg && seg_z[seg + 1] * area < mz) ++seg;
