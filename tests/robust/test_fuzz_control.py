@@ -90,7 +90,8 @@ def axis_gains(lo, hi):
 def position_gains(draw):
     kp = draw(floats(0.0, 1e4))
     kv = draw(floats(0.0, 300.0))
-    ki = draw(floats(0.0, 0.99)) * kv * kp
+    # ki < kv kp (Hurwitz), kept out of the subnormal range where 0.99 kv kp rounds to kv kp
+    ki = draw(floats(0.0, 0.99)) * kv * kp if kv * kp > 1e-300 else 0.0
     lim = draw(st.one_of(st.just(math.inf), floats(1e-3, 10.0)))
     return C.PositionGains(kp=kp, kv=kv, ki=ki, integral_limit=lim)
 
