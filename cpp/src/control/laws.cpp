@@ -151,7 +151,8 @@ double smoothstep(double u) {
 
 TimeScaling time_scaling(double t, double T, double tb) {
   TimeScaling r;
-  if (T <= 0.0 || t >= T) {
+  // durations below 1e-300 s are a step: 1 / (T - tb) would overflow (found by fuzzing)
+  if (!(T > 1e-300) || t >= T) {
     r.s = 1.0;
     return r;
   }
