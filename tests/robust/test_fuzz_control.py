@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import assume, event, given
+from hypothesis import assume, event, example, given
 from hypothesis import strategies as st
 from screwsim import _core
 from screwsim import control as C
@@ -314,11 +314,12 @@ def test_euler_zyx_round_trips_away_from_its_singularity(gamma, beta, alpha):
     assert np.all(np.isfinite(_core.euler_zyx_rate_matrix(gba)))
 
 
+@example(t=5e-324, duration=2.225073858507e-311, blend_fraction=0.0)  # was inf (slow profile)
 @given(floats(-1.0, 5.0), floats(0.0, 3.0), floats(0.0, 0.5))
 def test_time_scaling_goes_from_zero_to_one_monotonically(t, duration, blend_fraction):
     blend = blend_fraction * duration
     s, s_dot, _ = _core.time_scaling(t, duration, blend)
-    assert 0.0 <= s <= 1.0 and s_dot >= 0.0
+    assert 0.0 <= s <= 1.0 and 0.0 <= s_dot < math.inf
     s2, _, _ = _core.time_scaling(t + 1e-3, duration, blend)
     assert s2 >= s
 
