@@ -10,6 +10,7 @@ from ._native import core as _core  # noqa: F401  (loads mujoco first, checks ve
 from .config import TrialConfig, load_config, run_config
 from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
+from .sensor import SensorConfig
 from .thread import ThreadGeometry, ThreadModel, ThreadSection, ThreadWrench
 from .trial import ProtocolConfig, TrialResult, run_trial, run_trials
 from .skills import DriveParams, MountParams  # noqa: E402  (after the core is loaded)
@@ -24,6 +25,7 @@ __all__ = [
     "Scene",
     "SceneConfig",
     "ScrewSpec",
+    "SensorConfig",
     "ThreadGeometry",
     "ThreadModel",
     "ThreadSection",

@@ -53,6 +53,8 @@ __all__ = ["ConfigError", "TrialConfig", "flatten", "load_config", "run_config",
 
 # per-trial options that record or display, never change the outcome: not configuration
 RUN_OPTIONS = frozenset({"record_states"})
+# task options that take code (test hooks), not values: not configuration either
+CODE_OPTIONS = frozenset({"inject"})
 # scene fields the protocol draws for each seed
 _DRAWN = {"head_position": "protocol.head_center (and protocol.cube_size = 0)",
           "drive_angle": "protocol.drive_angle"}
@@ -147,7 +149,8 @@ def _task_options(task: str) -> tuple[dict[str, inspect.Parameter], bool]:
     """The task's keyword options (name -> Parameter) and whether it takes any (**kwargs)."""
     params = inspect.signature(_trial.TASKS[task]).parameters
     opts = {n: p for n, p in list(params.items())[1:]
-            if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and n not in RUN_OPTIONS}
+            if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+            and n not in RUN_OPTIONS | CODE_OPTIONS}
     return opts, any(p.kind == p.VAR_KEYWORD for p in params.values())
 
 

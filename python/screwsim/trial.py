@@ -18,11 +18,18 @@ the task logs its phases every ``gcd(N, its usual log period)`` ticks, keeps its
 without recording (identical arrays) and sets ``TrialResult.states`` to a :class:`TrialStates`:
 the full ``qpos`` every N ticks of each phase, its time and the phase's name, built with
 :func:`states_from_phases`. Recording never changes the physics.
+
+Sensor faults (:class:`screwsim.sensor.SensorConfig`, ``sensor=``) are seeded by the trial's
+seed too. Determinism contract: same seed and configs, bit-identical signals whatever the
+process or the number of workers; :meth:`TrialResult.digest` (the ``digest`` column of
+:func:`run_trials`) is a hash of everything but the wall time, to compare runs.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import struct
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -31,6 +38,7 @@ import numpy as np
 
 from . import _validate as v
 from .scene import SceneConfig, build_scene
+from .sensor import SensorConfig
 
 TASKS: dict[str, Callable] = {}
 
@@ -77,9 +85,16 @@ class TrialSetup:
     scene: SceneConfig
     head_estimate: np.ndarray  # (3,) estimated head centre (top face) in {w}, m
     error_bound: float         # the estimate's error bound the skill is told (m)
+    sensor: SensorConfig | None = None  # sensor faults (None: perfect sensors), seeded by seed
+
+    def apply_sensor(self, sim) -> None:
+        """Give ``sim`` this trial's sensor model (nothing if there is none)."""
+        if self.sensor is not None and self.sensor.enabled:
+            sim.set_sensor_model(self.sensor, seed=self.seed)
 
 
-def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig) -> TrialSetup:
+def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig,
+               sensor: SensorConfig | None = None) -> TrialSetup:
     """The random part of a trial, from ``seed`` alone (deterministic)."""
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     c = np.array(protocol.head_center)
@@ -95,7 +110,8 @@ def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig) -> Trial
     cfg = scene.replace(head_position=tuple(head), drive_angle=float(angle))
     bound = protocol.estimate_error if protocol.estimate_offset is None \
         else float(np.hypot(*protocol.estimate_offset))
-    return TrialSetup(seed=seed, scene=cfg, head_estimate=estimate, error_bound=bound)
+    return TrialSetup(seed=seed, scene=cfg, head_estimate=estimate, error_bound=bound,
+                      sensor=sensor)
 
 
 @dataclass
@@ -214,17 +230,64 @@ class TrialResult:
     states: TrialStates | None = None  # with the task option record_states (see the module)
 
     def row(self) -> dict:
-        """The scalar fields and metrics, for one row of a table."""
+        """The scalar fields and metrics, for one row of a table, and the :meth:`digest`."""
         out = {"seed": self.seed, "task": self.task, "success": self.success,
                "failure": self.failure, "sim_time_s": self.sim_time_s,
                "wall_time_s": self.wall_time_s}
         out.update(self.metrics)
+        out["digest"] = self.digest()
         return out
 
+    def digest(self) -> str:
+        """A hash (32 hex digits) of everything in the result but the wall time: the seed,
+        task, outcome, phases, metrics and the bytes of every signal. Equal digests mean
+        bit-identical results."""
+        h = hashlib.sha256()
 
-def _task_hold(setup: TrialSetup, *, duration: float = 0.5,
+        def put(x) -> None:
+            if isinstance(x, float):
+                h.update(b"f" + struct.pack("<d", x))
+            else:
+                b = repr(x).encode()
+                h.update(b"r" + struct.pack("<q", len(b)) + b)
+
+        for x in (self.seed, self.task, self.success, self.failure, float(self.sim_time_s)):
+            put(x)
+        for p in self.phases:
+            for x in (p.name, float(p.t_start), float(p.t_end), p.reason, p.label):
+                put(x)
+        for k in sorted(self.metrics):
+            put(k)
+            x = self.metrics[k]
+            put(float(x) if isinstance(x, float | int | np.floating | np.integer)
+                and not isinstance(x, bool | np.bool_) else x)
+        h.update(signals_digest(self.signals).encode())
+        return h.hexdigest()[:32]
+
+
+def signals_digest(signals: dict[str, np.ndarray]) -> str:
+    """A hash (64 hex digits) of named arrays: names, dtypes, shapes and bytes, in name order."""
+    h = hashlib.sha256()
+    for k in sorted(signals):
+        a = np.ascontiguousarray(signals[k])
+        meta = f"{k}|{a.dtype.str}|{a.shape}".encode()
+        h.update(struct.pack("<q", len(meta)) + meta)
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None,
                record_states: int | None = None) -> TrialResult:
-    """Hold the tool 20 mm above the estimated head centre and read the F/T sensor."""
+    """Hold the tool 20 mm above the estimated head centre and read the F/T sensor.
+
+    ``inject``: None, or a function ``inject(sim, setup)`` called once the simulation is reset,
+    before the phase: fault injection for robustness tests (force sources, model changes). It
+    must be picklable (a module-level function) for :func:`run_trials` with workers > 1.
+
+    Signals: ``time`` (n,), ``wrench`` (n, 6) rho_a as the controller saw it, ``wrench_true``
+    (n, 6) with a perfect sensor, ``tip_position`` (n, 3) true, ``q`` (n, 7) as measured.
+    Metrics use the truth.
+    """
     from . import _core
     from .kinematics import solve_ik, tool_down
     from .sim import Simulation
@@ -235,6 +298,9 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5,
     p = setup.head_estimate + [0.0, 0.0, 0.02]
     R = tool_down(tilt=scene.config.tilt)
     sim.reset(solve_ik(scene.model, p, R))
+    setup.apply_sensor(sim)
+    if inject is not None:
+        inject(sim, setup)
     signal_every = 10
     log_every = signal_every
     if record_states is not None:
@@ -245,7 +311,7 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5,
     log = res.log
     if log_every != signal_every:  # the signals as logged every 10 ticks
         log = type(log)(log.data[_log_rows(len(log), log_every, signal_every)])
-    F = log.F_ext_A
+    F = log.F_ext_A_true
     states = None if record_states is None else \
         states_from_phases(scene, [("hold", res)], record_states, log_every)
     return TrialResult(
@@ -253,9 +319,10 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5,
         failure="diverged" if res.diverged else None, sim_time_s=res.t_end,
         wall_time_s=time.perf_counter() - t0,
         phases=[PhaseRecord("hold", res.t_start, res.t_end, res.reason, res.label)],
-        metrics={"tip_drift_m": float(np.linalg.norm(log.p_WP - p, axis=1).max()),
+        metrics={"tip_drift_m": float(np.linalg.norm(log.p_WP_true - p, axis=1).max()),
                  "force_norm_max_n": float(np.linalg.norm(F[:, :3], axis=1).max())},
-        signals={"time": log.time, "wrench": F, "tip_position": log.p_WP, "q": log.q},
+        signals={"time": log.time, "wrench": log.F_ext_A, "wrench_true": F,
+                 "tip_position": log.p_WP_true, "q": log.q},
         states=states,
     )
 
@@ -264,7 +331,8 @@ TASKS["hold"] = _task_hold
 
 
 def run_trial(*, seed: int, task: str = "hold", protocol: ProtocolConfig | None = None,
-              scene: SceneConfig | None = None, **task_options) -> TrialResult:
+              scene: SceneConfig | None = None, sensor: SensorConfig | None = None,
+              **task_options) -> TrialResult:
     """Run one seeded trial of ``task`` and return its :class:`TrialResult`.
 
     Args:
@@ -273,6 +341,8 @@ def run_trial(*, seed: int, task: str = "hold", protocol: ProtocolConfig | None 
         protocol: how the trial is randomized (:class:`ProtocolConfig`).
         scene: the scene's fixed parameters (:class:`~screwsim.SceneConfig`); the protocol
             overrides its head position and drive angle.
+        sensor: sensor faults (:class:`~screwsim.sensor.SensorConfig`), seeded by ``seed``;
+            None (default): perfect sensors, the paper protocol.
         **task_options: passed to the task.
     """
     seed = v.integer("seed", seed, low=0)
@@ -284,26 +354,31 @@ def run_trial(*, seed: int, task: str = "hold", protocol: ProtocolConfig | None 
         raise TypeError(f"protocol must be a ProtocolConfig, got {type(protocol).__name__}")
     if not isinstance(scene, SceneConfig):
         raise TypeError(f"scene must be a SceneConfig, got {type(scene).__name__}")
-    setup = draw_setup(seed, protocol, scene)
+    if sensor is not None and not isinstance(sensor, SensorConfig):
+        raise TypeError(f"sensor must be a SensorConfig or None, got {type(sensor).__name__}")
+    setup = draw_setup(seed, protocol, scene, sensor)
     return TASKS[task](setup, **task_options)
 
 
 def _run_row(args) -> dict:
-    seed, task, protocol, scene, options = args
-    return run_trial(seed=seed, task=task, protocol=protocol, scene=scene, **options).row()
+    seed, task, protocol, scene, sensor, options = args
+    return run_trial(seed=seed, task=task, protocol=protocol, scene=scene, sensor=sensor,
+                     **options).row()
 
 
 def run_trials(seeds: Iterable[int], *, task: str = "hold", workers: int = 1,
                protocol: ProtocolConfig | None = None, scene: SceneConfig | None = None,
-               progress: bool = False, **task_options):
+               sensor: SensorConfig | None = None, progress: bool = False, **task_options):
     """Run one trial per seed, on ``workers`` local processes; a ``pandas.DataFrame`` with one
-    row per trial (:meth:`TrialResult.row`), in the order of ``seeds``. Deterministic per seed
-    whatever the number of workers."""
+    row per trial (:meth:`TrialResult.row`, with its ``digest``), in the order of ``seeds``.
+    Deterministic per seed whatever the number of workers. ``protocol``, ``scene``, ``sensor``
+    and ``task_options`` as for :func:`run_trial` (picklable, for workers > 1). A trial that
+    diverges is a row with ``failure="diverged"``; the sweep carries on."""
     import pandas as pd
 
     seeds = [v.integer("seed", s, low=0) for s in seeds]
     workers = v.integer("workers", workers, low=1, high=256)
-    jobs = [(s, task, protocol, scene, task_options) for s in seeds]
+    jobs = [(s, task, protocol, scene, sensor, task_options) for s in seeds]
     if workers == 1 or len(jobs) <= 1:
         rows = []
         for i, j in enumerate(jobs):
@@ -402,6 +477,7 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     d.qpos[:7] = q0
     mujoco.mj_forward(m, d)
     runner.control_point = kn.corner
+    _runner_sensor(setup, runner)
     failure = None
     try:
         rec.run(_hold_phase(), control_point=kn.corner)
@@ -426,6 +502,14 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     metrics.update(_force_stats(rec))
     metrics.update(_band(metrics, "slide", "normal_force"))
     return scene, rec, kn, failure, metrics
+
+
+def _runner_sensor(setup: TrialSetup, runner) -> None:
+    """Give a skill's runner the trial's sensor model (as :meth:`TrialSetup.apply_sensor` does
+    for a Simulation), seeded by the trial's seed."""
+    if setup.sensor is not None and setup.sensor.enabled:
+        setup.sensor.latency_ticks(runner.control_period)
+        runner.set_sensor_model(setup.sensor.to_core(), setup.seed)
 
 
 def _hold_phase():
@@ -587,6 +671,7 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     mujoco.mj_resetData(m, d)
     d.qpos[:7] = q0
     mujoco.mj_forward(m, d)
+    _runner_sensor(setup, runner)
     drv = Driver(rec, kn, params)
     failure = None
     try:
