@@ -167,6 +167,15 @@ void bind_sim(py::module_& m) {
           "control_point", [](const MujocoAdapter& a) { return to_numpy(a.control_point()); },
           [](MujocoAdapter& a, const py::object& p) { a.set_control_point(as_vec<3>("control_point", p)); },
           "Control point {p}: offset from the tip site in the tip frame {t} (m), shape (3,).")
+      .def_property(
+          "wrench_offset", [](const MujocoAdapter& a) { return to_numpy(a.wrench_offset()); },
+          [](MujocoAdapter& a, const py::object& w) {
+            const Vector6 F = as_vec<6>("wrench_offset", w);
+            if (!F.allFinite()) throw std::invalid_argument("wrench_offset must be finite");
+            a.set_wrench_offset(F);
+          },
+          "Tare of the F/T signal in {a} (N, N m), shape (6,): subtracted from the compensated "
+          "wrench rho_a that controllers and monitors see; zero by default.")
       .def_property_readonly("tool_mass", [](const MujocoAdapter& a) { return a.tool_gravity().mass; })
       .def_property_readonly("tool_com_A", [](const MujocoAdapter& a) { return to_numpy(a.tool_gravity().com_A); })
       .def("read",

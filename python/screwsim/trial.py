@@ -481,6 +481,7 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     failure = None
     try:
         rec.run(_hold_phase(), control_point=kn.corner)
+        rec.tare(30)  # free and still, 15 mm above the head (its first ticks: the reset)
         out = mounter.run()
     except SkillAbort as e:
         failure, out = e.failure, mounter.out

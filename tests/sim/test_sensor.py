@@ -111,3 +111,29 @@ def test_tip_pressed_on_a_plate_reads_the_contact_force_within_two_percent():
     s = sim.state()
     assert total[2] > 4.0  # the plate pushes the tool up
     np.testing.assert_allclose(s.F_ext_P_W[:3], total, atol=0.02 * np.linalg.norm(total))
+
+
+def test_tare_removes_a_constant_sensor_bias_and_leaves_the_truth_alone():
+    """A biased sensor zeroed on a free, still tool reads ~0 again; the truth log never moved."""
+    sim = Simulation(screwsim.build_scene())
+    q = solve_ik(sim.model, (0.45, 0.1, 0.35), tool_down(yaw=0.4, tilt=0.2))
+    sim.reset(q)
+    bias = (0.3, -0.2, 0.5)
+    sim.set_sensor_model(screwsim.SensorConfig(force_bias=bias), seed=0)
+    before = hold(sim, q, duration=0.3)
+    F = before.log.F_ext_A[-20:].mean(axis=0)
+    assert np.linalg.norm(F[:3]) > 0.5  # the bias shows
+    a = sim.runner.adapter
+    np.testing.assert_array_equal(a.wrench_offset, np.zeros(6))
+    a.wrench_offset = F
+    after = hold(sim, q, duration=0.3)
+    assert np.linalg.norm(after.log.F_ext_A[-20:].mean(axis=0)[:3]) < 1e-3
+    assert np.linalg.norm(after.log.F_ext_A_true[-20:, :3]) < 1e-3
+    np.testing.assert_allclose(a.wrench_offset, F)
+
+
+@pytest.mark.parametrize("bad", [(0.0,) * 5, (np.nan, 0, 0, 0, 0, 0), "x"])
+def test_wrench_offset_rejects_bad_input(bad):
+    a = Simulation(screwsim.build_scene()).runner.adapter
+    with pytest.raises((ValueError, TypeError)):
+        a.wrench_offset = bad

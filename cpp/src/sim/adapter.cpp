@@ -187,14 +187,14 @@ void MujocoAdapter::read(const mjModel* m, const mjData* d, RobotState& s) {
   }
   read_robot(m, kd, s);
   s.F_raw_A = sensor_.ft_active() ? sensor_.output() : w_true;
-  s.F_ext_A = compensate(s.F_raw_A, s.R_WA);
+  s.F_ext_A = compensate(s.F_raw_A, s.R_WA) - wrench_offset_A_;
   const Vector3 f_W = s.R_WA * s.F_ext_A.head<3>();
   // moment transfer from {a} to {p}: tau_P = tau_A + (p_A - p_P) x f
   s.F_ext_P_W.head<3>() = f_W;
   s.F_ext_P_W.tail<3>() = s.R_WA * s.F_ext_A.tail<3>() + (s.p_WA - s.p_WP).cross(f_W);
 
   // perfect-sensor values, for logging and scoring
-  if (kd == d && !sensor_.ft_active()) {
+  if (kd == d && !sensor_.ft_active() && wrench_offset_A_.isZero(0.0)) {
     truth_F_ext_A_ = s.F_ext_A;
     truth_p_WP_ = s.p_WP;
   } else {

@@ -118,6 +118,16 @@ class Recorder:
             raise SkillAbort("timeout", f"{o.t_end:.1f} s > {self.time_limit:.1f} s")
         return res
 
+    def tare(self, ticks: int = 80) -> np.ndarray:
+        """Zero the F/T signal on the last phase's final ``ticks`` ticks (the tool must have
+        been still and free: no contact), as a real sensor is zeroed before contact work: the
+        mean compensated wrench there joins the adapter's offset (a sensor bias or drift is
+        constant in the sensor's frame). Returns the offset now in use, {a} (6,)."""
+        F = self.last.log.F_ext_A[-ticks:].mean(axis=0)
+        a = self.runner.adapter
+        a.wrench_offset = a.wrench_offset + F
+        return a.wrench_offset
+
     @property
     def time(self) -> float:
         return self.phases[-1].t_end if self.phases else 0.0

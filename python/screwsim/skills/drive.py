@@ -93,7 +93,7 @@ class DriveParams:
     locate_angle: float = 1.0
     locate_speed: float = 0.5
     realign_offsets: tuple = (0.0, 0.25e-3, -0.25e-3, 0.5e-3, -0.5e-3)
-    realign_angle: float = 0.08
+    realign_angle: float = 0.15
     realign_lift: float = 0.3e-3
     realign_force: float = 0.5
 
@@ -390,7 +390,10 @@ class Driver:
         p_c, R_c = self.rec.position, self.rec.rotation     # where the blade met the head
         across = np.cross(self.n, self._blade_dir())
         A = p.realign_angle
-        ahead = _rotz_about(-self.n, A)                    # tightening is about -n
+        # ahead (tightening) is joint 7 going up: only as far as its range allows (after a
+        # return of 0 the wrist is where the stroke ended, near the top of its range)
+        A_ahead = float(np.clip(3.05433 - 2 * self.rec.joint_margin - self.q7(), 0.0, A))
+        ahead = _rotz_about(-self.n, A_ahead)              # tightening is about -n
         for target in p.realign_offsets:
             above = p_c + target * across + p.realign_lift * self.n
             self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o),
@@ -411,10 +414,34 @@ class Driver:
                 modes=("impedance", "impedance", "force", "position", "position", "position"),
                 force=(0, 0, p.realign_force, 0, 0, 0),
                 impedance=C.ImpedanceGains(k_s=1000.0),
-                motion=C.Motion.rotation(axis=(0, 0, 1), angle=-2 * A, speed=0.3, blend=0.05),
-                monitors=(drop,), duration=2 * A / 0.3 + 0.15, label="realign"))
+                motion=C.Motion.rotation(axis=(0, 0, 1), angle=-(A + A_ahead), speed=0.3,
+                                         blend=0.05),
+                monitors=(drop,), duration=(A + A_ahead) / 0.3 + 0.15, label="realign"))
             if dropped():
                 return True
+        # last: the screw may have turned under the blade (a loose screw caught by an edge):
+        # on the axis, sweep back by up to half a turn (the slot repeats every pi)
+        above = p_c + p.realign_lift * self.n
+        self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o), R_WF.T @ R_c)),
+                                 duration=0.3, label="realign_move", reset_integrals=True))
+        touch = C.wrench_above(2, 0.3, label="contact", hold_ticks=3)
+        down = p.realign_lift + 0.5e-3
+        self.rec.run(self._phase(motion=C.Motion.line(direction=(0, 0, 1), distance=down,
+                                                      speed=0.005, blend=0.02),
+                                 monitors=(touch,), duration=down / 0.005 + 0.1,
+                                 label="realign_touch"))
+        if dropped():
+            return True
+        drop = _core.TravelMonitor(label="dropped", direction=-self.n,
+                                   distance=max(floor - self.kn.depth(self.rec.position), 1e-5))
+        # backwards is joint 7 going down: as far as its range allows
+        turn = min(math.pi, self.q7() + 3.05433 - p.joint_margin)
+        if turn > 0.1:
+            self.rec.run(self._phase(
+                modes=("impedance", "impedance", "force", "position", "position", "position"),
+                force=(0, 0, p.realign_force, 0, 0, 0), impedance=C.ImpedanceGains(k_s=1000.0),
+                motion=C.Motion.rotation(axis=(0, 0, 1), angle=-turn, speed=0.5, blend=0.1),
+                monitors=(drop,), duration=turn / 0.5 + 0.3, label="realign_turn"))
         return dropped()
 
     def _blade_dir(self) -> np.ndarray:

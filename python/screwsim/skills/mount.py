@@ -439,7 +439,15 @@ class Mounter:
         r = self.rotate(f2, -n, p.seat_rotation, label="rotation_3", speed=p.seat_speed,
                         monitors=(torque,), control_point=np.zeros(3))
         if r.outcome.label != "torque":
-            raise SkillAbort("no_torque", "no axial torque within the seating rotation")
+            # the whole rotation turned: if the blade is down in the slot and still felt a
+            # steady torque, it is turning the screw (a loose screw runs at ~0.4 mN m under
+            # 1 N, close to the threshold): engaged. On the head's top it would be 2.5 mm
+            # higher.
+            felt = float(np.mean(r.log.F_ext_P_W[-100:, 5]))
+            in_slot = self.depth() > kn.screw.slot_depth - 0.5e-3
+            if not (in_slot and felt > 0.3 * p.seat_torque):
+                raise SkillAbort("no_torque", f"no axial torque within the seating rotation "
+                                 f"({felt * 1e3:.2f} mN m, depth {self.depth() * 1e3:.2f} mm)")
         # seat: press the blade along the hole's axis onto the slot floor and hold a small
         # tightening torque (below what turns the screw) against the slot walls: the screw,
         # loose in its thread's free play, comes coaxial with the tool

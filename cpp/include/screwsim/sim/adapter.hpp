@@ -57,6 +57,12 @@ class MujocoAdapter {
   void set_control_point(const Vector3& p_TP_T) { p_TP_T_ = p_TP_T; }
   const Vector3& control_point() const { return p_TP_T_; }
 
+  // Tare of the F/T signal, in {a}: subtracted from the compensated wrench rho_a that
+  // controllers and monitors see (a real F/T sensor is zeroed before a contact task; its
+  // bias and drift are constant in its own frame). Zero by default; the truth is untouched.
+  void set_wrench_offset(const Vector6& F_A) { wrench_offset_A_ = F_A; }
+  const Vector6& wrench_offset() const { return wrench_offset_A_; }
+
   // Fill `s` from d. Requires d's position and velocity stages (e.g. after mj_step1 or
   // mj_forward); the force/torque sensors hold the values of the last acceleration stage.
   // F_raw_A is what a physical sensor reads: MuJoCo's force/torque sensors, minus the
@@ -87,6 +93,7 @@ class MujocoAdapter {
   SceneIndex index_;
   ToolGravity gravity_;
   Vector3 p_TP_T_ = Vector3::Zero();
+  Vector6 wrench_offset_A_ = Vector6::Zero();
   std::vector<mjtNum> fullM_;   // nv x nv
   std::vector<mjtNum> jac_;     // 6 x nv (jacp then jacr)
   std::vector<mjtNum> jacdot_;  // 6 x nv
