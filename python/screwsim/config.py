@@ -20,6 +20,10 @@ Keys (nested tables and dotted keys are the same thing: ``{"scene": {"tilt": 0.3
                             (:meth:`ScrewSpec.iso_metric`); ``scene.screw.<field>`` then
                             overrides single fields of that screw
 ``scene.tool.<field>``      :class:`~screwsim.ToolSpec`
+``sensor.<field>``          :class:`~screwsim.SensorConfig` (F/T and encoder faults; all zero,
+                            the default, is a perfect sensor): a number for every axis, a list
+                            (3 for the F/T fields, 7 for the joints), or one axis
+                            ``sensor.force_bias.z`` / ``sensor.joint_noise.j7``
 ``options.<name>``          keyword options of the task (e.g. ``options.duration`` of ``hold``)
 ==========================  =====================================================================
 
@@ -46,6 +50,7 @@ from types import MappingProxyType
 from . import trial as _trial
 from .scene import SceneConfig, ToolSpec
 from .screws import ISO_CHEESE_HEAD, ScrewSpec
+from .sensor import SensorConfig
 from .trial import ProtocolConfig, TrialResult
 
 __all__ = ["ConfigError", "TrialConfig", "flatten", "load_config", "run_config", "run_configs",
@@ -81,6 +86,48 @@ _SCREW = _fields(ScrewSpec)
 _TOOL = _fields(ToolSpec)
 _SCENE = {k: t for k, t in _fields(SceneConfig).items()
           if k not in ("screw", "tool") and k not in _DRAWN}
+_SENSOR = _fields(SensorConfig)
+# SensorConfig's per-axis fields: the names of their axes
+_JOINTS = tuple(f"j{i}" for i in range(1, 8))
+_SENSOR_AXES = {k: (_JOINTS if k.startswith("joint") else _XYZ)
+                for k in _SENSOR if k not in ("drift_time_constant", "filter_cutoff", "latency",
+                                              "dropout")}
+
+
+def _sensor_changes(current: SensorConfig, changes: dict) -> SensorConfig:
+    """``current`` with ``sensor.*`` changes (short keys: ``force_noise``, ``force_bias.z``)."""
+    vals = {k: getattr(current, k) for k in _SENSOR}
+    for k, val in changes.items():
+        base, _, comp = k.partition(".")
+        key = f"sensor.{k}"
+        if base not in _SENSOR:
+            raise _unknown(key, "sensor", _SENSOR)
+        axes = _SENSOR_AXES.get(base)
+        if comp:
+            if axes is None or comp not in axes:
+                valid = [f"{base}.{a}" for a in axes] if axes else [base]
+                raise _unknown(key, "sensor", valid)
+            vec = list(vals[base])
+            vec[axes.index(comp)] = _coerce(key, float, val)
+            vals[base] = tuple(vec)
+        elif isinstance(val, list | tuple):
+            vals[base] = tuple(float(x) if _is_int(x) else x for x in val)
+        else:
+            vals[base] = float(val) if _is_int(val) else val
+    return _build(SensorConfig, "sensor.", vals, _SENSOR)
+
+
+def _sensor_dict(sensor: SensorConfig) -> dict[str, typing.Any]:
+    """Flat ``sensor.*`` columns: one number where every axis is the same, else one per axis."""
+    out: dict[str, typing.Any] = {}
+    for k in _SENSOR:
+        val = getattr(sensor, k)
+        axes = _SENSOR_AXES.get(k)
+        if axes is None or len(set(val)) == 1:
+            out[f"sensor.{k}"] = float(val[0]) if axes else val
+        else:
+            out.update({f"sensor.{k}.{a}": float(x) for a, x in zip(axes, val)})
+    return out
 
 
 def _is_vector(hint) -> bool:
@@ -194,6 +241,8 @@ class TrialConfig:
         protocol: how each seed is randomized.
         scene: the scene's fixed parameters (its ``head_position`` and ``drive_angle`` are
             drawn by the protocol for each seed).
+        sensor: the sensors' faults (default: perfect sensors, the paper protocol); seeded
+            by the trial's seed.
         options: the task's keyword options, defaults filled in (read-only mapping).
 
     Build one with :meth:`from_dict`, :func:`load_config` or the constructor (then validated
@@ -204,6 +253,7 @@ class TrialConfig:
     protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
     scene: SceneConfig = field(default_factory=SceneConfig)
     options: Mapping[str, typing.Any] = field(default_factory=dict)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
 
     def __post_init__(self):
         if not isinstance(self.task, str):
@@ -217,6 +267,9 @@ class TrialConfig:
         if not isinstance(self.scene, SceneConfig):
             raise ConfigError(f"scene must be a SceneConfig, got {type(self.scene).__name__}",
                               key="scene")
+        if not isinstance(self.sensor, SensorConfig):
+            raise ConfigError(f"sensor must be a SensorConfig, got {type(self.sensor).__name__}",
+                              key="sensor")
         if not isinstance(self.options, Mapping):
             raise ConfigError(f"options must be a mapping, got {type(self.options).__name__}",
                               key="options")
@@ -268,21 +321,23 @@ class TrialConfig:
         """
         changes = flatten(changes)
         sections: dict[str, dict] = {"protocol": {}, "scene": {}, "scene.screw": {},
-                                     "scene.tool": {}, "options": {}}
+                                     "scene.tool": {}, "sensor": {}, "options": {}}
         task = self.task
         for key, val in changes.items():
             if key == "task":
                 task = val
                 continue
-            for sec in ("scene.screw", "scene.tool", "protocol", "scene", "options"):
+            for sec in ("scene.screw", "scene.tool", "protocol", "scene", "sensor", "options"):
                 if key.startswith(sec + "."):
                     sections[sec][key[len(sec) + 1:]] = val
                     break
             else:
-                if key in ("protocol", "scene", "options", "scene.screw", "scene.tool"):
+                if key in ("protocol", "scene", "sensor", "options", "scene.screw",
+                           "scene.tool"):
                     raise ConfigError(f"{key} must be a table of keys, got "
                                       f"{type(val).__name__}", key=key)
-                raise _unknown(key, "", ["task", "protocol.*", "scene.*", "options.*"])
+                raise _unknown(key, "", ["task", "protocol.*", "scene.*", "sensor.*",
+                                         "options.*"])
         if not isinstance(task, str):
             raise ConfigError(f"task must be a string, got {type(task).__name__}", key="task")
         if task not in _trial.TASKS:
@@ -321,9 +376,14 @@ class TrialConfig:
                                                    "drive_angle": scene.drive_angle},
                            all_scene)
 
+        sensor = self.sensor
+        if sections["sensor"]:
+            sensor = _sensor_changes(sensor, sections["sensor"])
+
         options = dict(self.options) if task == self.task else {}
         options.update(sections["options"])
-        return TrialConfig(task=task, protocol=protocol, scene=scene, options=options)
+        return TrialConfig(task=task, protocol=protocol, scene=scene, options=options,
+                           sensor=sensor)
 
     # -- output --------------------------------------------------------------------------
     def to_dict(self) -> dict[str, typing.Any]:
@@ -340,6 +400,7 @@ class TrialConfig:
                     out.update({f"{prefix}{k}.{c}": float(x) for c, x in zip(_XYZ, val)})
                 else:
                     out[prefix + k] = val
+        out.update(_sensor_dict(self.sensor))
         out.update({f"options.{k}": val for k, val in self.options.items()})
         return out
 
@@ -360,7 +421,8 @@ class TrialConfig:
         return hash(self.key())
 
     def __reduce__(self):  # options is a read-only mapping proxy, which does not pickle
-        return (TrialConfig, (self.task, self.protocol, self.scene, dict(self.options)))
+        return (TrialConfig, (self.task, self.protocol, self.scene, dict(self.options),
+                              self.sensor))
 
 
 def _option_hints(task: str) -> dict:
@@ -419,7 +481,16 @@ def _toml_value(val) -> str:
     return repr(val)
 
 
+def _finite_json(obj):
+    if isinstance(obj, dict):
+        return {k: _finite_json(x) for k, x in obj.items()}
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return repr(obj)
+    return obj
+
+
 def _digest(obj) -> str:
+    obj = _finite_json(obj)  # JSON has no inf (a sensor's drift time constant): a string
     text = json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
@@ -480,7 +551,12 @@ def run_config(config: TrialConfig, *, seed: int, **run_options) -> TrialResult:
         raise TypeError(f"unexpected run option(s) {sorted(unknown)}; valid: {sorted(RUN_OPTIONS)}")
     run_options = {k: val for k, val in run_options.items() if val is not None}
     return _trial.run_trial(seed=seed, task=config.task, protocol=config.protocol,
-                            scene=config.scene, **config.options, **run_options)
+                            scene=config.scene, sensor=_sensor_or_none(config),
+                            **config.options, **run_options)
+
+
+def _sensor_or_none(config: TrialConfig) -> SensorConfig | None:
+    return config.sensor if config.sensor.enabled else None
 
 
 def run_configs(config: TrialConfig, seeds: Iterable[int], *, workers: int = 1,
@@ -489,4 +565,5 @@ def run_configs(config: TrialConfig, seeds: Iterable[int], *, workers: int = 1,
     if not isinstance(config, TrialConfig):
         raise TypeError(f"config must be a TrialConfig, got {type(config).__name__}")
     return _trial.run_trials(seeds, task=config.task, workers=workers, protocol=config.protocol,
-                             scene=config.scene, progress=progress, **config.options)
+                             scene=config.scene, sensor=_sensor_or_none(config),
+                             progress=progress, **config.options)

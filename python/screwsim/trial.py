@@ -53,6 +53,9 @@ class ProtocolConfig:
         drive_angle: None to draw the slot direction uniformly in [0, 2 pi), else fixed (rad).
         estimate_error: radius of the disc, in the head plane, from which the error of the
             head-centre estimate is drawn uniformly (m), >= 0.
+        estimate_error_shape: ``"disc"`` (default: uniform over that disc, the paper's
+            protocol) or ``"circle"`` (an error of exactly ``estimate_error``, in a direction
+            drawn per seed: the robustness study's worst case for that bound).
         estimate_offset: None to draw the estimate's error as above, else a fixed error
             (dx, dy) in {w} (m), e.g. to put the touchdown at a chosen place on the head.
     """
@@ -62,6 +65,7 @@ class ProtocolConfig:
     drive_angle: float | None = None
     estimate_error: float = 1.0e-3
     estimate_offset: tuple[float, float] | None = None
+    estimate_error_shape: str = "disc"
 
     def __post_init__(self):
         object.__setattr__(self, "head_center",
@@ -70,6 +74,9 @@ class ProtocolConfig:
         if self.drive_angle is not None:
             v.real("drive_angle", self.drive_angle)
         v.real("estimate_error", self.estimate_error, low=0.0, high=0.01)
+        if self.estimate_error_shape not in ("disc", "circle"):
+            raise ValueError(f"estimate_error_shape must be 'disc' or 'circle', got "
+                             f"{self.estimate_error_shape!r}")
         if self.estimate_offset is not None:
             off = v.vector("estimate_offset", self.estimate_offset, 2)
             if np.hypot(*off) > 0.02:
@@ -101,7 +108,9 @@ def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig,
     head = c + rng.uniform(-0.5, 0.5, 3) * protocol.cube_size
     angle = rng.uniform(0.0, 2 * math.pi) if protocol.drive_angle is None \
         else protocol.drive_angle
-    r = protocol.estimate_error * math.sqrt(rng.uniform())
+    u = rng.uniform()
+    r = protocol.estimate_error * (math.sqrt(u) if protocol.estimate_error_shape == "disc"
+                                   else 1.0)
     a = rng.uniform(0.0, 2 * math.pi)
     if protocol.estimate_offset is None:
         estimate = head + [r * math.cos(a), r * math.sin(a), 0.0]

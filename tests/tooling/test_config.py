@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import pickle
 
+import numpy as np
 import pytest
 import screwsim
 from screwsim.config import ConfigError, TrialConfig, load_config, parse_assignment, run_config
@@ -77,7 +78,7 @@ def test_unknown_key_lists_the_valid_keys_and_suggests_the_closest():
                              "scene.thread_friction?); valid keys of scene: bearing_friction, ")
     assert "thread_stiffness" in str(e)
     assert str(_error({"foo": 1})) == ("unknown key foo; valid keys at the top level: options.*, "
-                                       "protocol.*, scene.*, task")
+                                       "protocol.*, scene.*, sensor.*, task")
     assert str(_error({"options.speed": 1})) == "unknown key options.speed; valid keys of " \
         "options: duration"
     assert _error({"protocol.head_center.w": 1}).key == "protocol.head_center.w"
@@ -148,3 +149,67 @@ def test_run_config_is_run_trial_with_the_config_fields():
                            duration=0.1).row()
     a.pop("wall_time_s"), b.pop("wall_time_s")
     assert a == b and math.isclose(a["sim_time_s"], 0.1, abs_tol=2e-3)
+
+
+def test_sensor_faults_are_config_keys_that_read_back_and_reach_the_trial():
+    cfg = TrialConfig.from_dict({"task": "hold", "options.duration": 0.1,
+                                 "sensor.force_noise": 0.05, "sensor.force_bias.z": 0.1,
+                                 "sensor": {"latency": 0.002, "joint_noise": [0, 0, 0, 0, 0, 0, 1e-4]}})
+    assert cfg.sensor == screwsim.SensorConfig(force_noise=0.05, force_bias=(0, 0, 0.1),
+                                               latency=0.002,
+                                               joint_noise=(0, 0, 0, 0, 0, 0, 1e-4))
+    flat = cfg.to_dict()
+    # one number where every axis is the same, else one column per axis
+    assert flat["sensor.force_noise"] == 0.05 and flat["sensor.force_bias.z"] == 0.1
+    assert "sensor.force_bias" not in flat and flat["sensor.joint_noise.j7"] == 1e-4
+    assert math.isinf(flat["sensor.drift_time_constant"])
+    assert TrialConfig.from_dict(flat) == cfg and load_config_text(cfg.to_toml()) == cfg
+    assert pickle.loads(pickle.dumps(cfg)) == cfg and cfg.key() != cfg.with_changes(
+        {"sensor.force_noise": 0.0}).key()
+    # the faults reach the simulation: the signals differ from a perfect sensor's
+    faulty = run_config(cfg, seed=2).digest()
+    perfect = run_config(cfg.with_changes({"sensor.force_noise": 0, "sensor.force_bias": 0,
+                                           "sensor.latency": 0, "sensor.joint_noise": 0}),
+                         seed=2).digest()
+    assert faulty != perfect == run_config(TrialConfig.from_dict(
+        {"task": "hold", "options.duration": 0.1}), seed=2).digest()
+
+
+def load_config_text(text):
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "c.toml"
+        f.write_text(text)
+        return load_config(f)
+
+
+@pytest.mark.parametrize("changes, key", [
+    ({"sensor.force_nois": 0.1}, "sensor.force_nois"),
+    ({"sensor.force_bias.q": 0.1}, "sensor.force_bias.q"),
+    ({"sensor.latency.x": 0.1}, "sensor.latency.x"),
+    ({"sensor.force_noise": -0.1}, "sensor.force_noise"),
+    ({"sensor.joint_noise": [0.0, 1.0]}, "sensor.joint_noise"),
+    ({"sensor.dropout": 1.0}, "sensor.dropout"),
+    ({"sensor": 3}, "sensor"),
+    ({"protocol.estimate_error_shape": "square"}, "protocol.estimate_error_shape"),
+])
+def test_bad_sensor_keys_name_the_key(changes, key):
+    with pytest.raises(ConfigError) as e:
+        TrialConfig.from_dict(changes)
+    assert e.value.key == key and str(e.value).startswith(("unknown key " + key, key))
+
+
+def test_a_circle_estimate_error_is_exactly_that_far_off():
+    from screwsim.trial import ProtocolConfig, draw_setup
+
+    for seed in range(10):
+        s = draw_setup(seed, ProtocolConfig(estimate_error=3e-3, estimate_error_shape="circle"),
+                       SceneConfig())
+        d = s.head_estimate - np.asarray(s.scene.head_position)
+        assert abs(np.linalg.norm(d) - 3e-3) < 1e-12 and d[2] == 0.0 and s.error_bound == 3e-3
+        disc = draw_setup(seed, ProtocolConfig(estimate_error=3e-3), SceneConfig())
+        # the same seed draws the same screw and direction; the disc's error is not longer
+        assert disc.scene == s.scene
+        assert np.linalg.norm(disc.head_estimate - np.asarray(disc.scene.head_position)) <= 3e-3
