@@ -361,7 +361,8 @@ def _to_table(rows: list[dict]):
                 names.append(k)
     cols = {}
     for n in names:
-        vals = [r.get(n) for r in rows]
+        # a missing value is None; pandas (a compaction reads the files back) writes NaN
+        vals = [None if _is_nan(v) else v for v in (r.get(n) for r in rows)]
         present = [v for v in vals if v is not None]
         if present and all(isinstance(v, bool | np.bool_) for v in present):
             typ = pa.bool_()
@@ -379,6 +380,10 @@ def _to_table(rows: list[dict]):
             vals = [None if v is None else str(v) for v in vals]
         cols[n] = pa.array(vals, type=typ)
     return pa.table(cols)
+
+
+def _is_nan(v) -> bool:
+    return isinstance(v, float | np.floating) and math.isnan(v)
 
 
 def _fsync_dir(path: Path) -> None:
@@ -536,9 +541,11 @@ def run_sweep(spec: SweepSpec, *, progress: bool | None = None, client=None) -> 
 
 
 def _bar(total, initial, progress):
-    from tqdm.auto import tqdm
-
     disable = (not sys.stderr.isatty()) if progress is None else not progress
+    if disable:  # tqdm.auto warns in a notebook without ipywidgets even when disabled
+        from tqdm.std import tqdm
+    else:
+        from tqdm.auto import tqdm
     return tqdm(total=total, initial=initial, unit="trial", desc="sweep", disable=disable,
                 dynamic_ncols=True)
 

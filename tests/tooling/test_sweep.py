@@ -205,3 +205,19 @@ def test_a_sweep_killed_with_sigkill_and_restarted_loses_and_duplicates_nothing(
     got = load_results(spec.out)
     assert len(got) == 12 and got["trial_id"].is_unique
     pd.testing.assert_frame_equal(_comparable(got), _comparable(load_results(reference.out)))
+
+
+def test_compaction_keeps_missing_values_missing(tmp_path):
+    """pandas reads a missing string back as NaN: the compacted file must not store 'nan'."""
+    from screwsim.sweep import _write_atomic, compact
+
+    _write_atomic(tmp_path, [{"trial_id": "a", "config_id": "c", "seed": 0, "success": True,
+                              "failure": None, "mount_time_s": 1.0}])
+    _write_atomic(tmp_path, [{"trial_id": "b", "config_id": "c", "seed": 1, "success": False,
+                              "failure": "lost_slot", "mount_time_s": None}])
+    compact(tmp_path)
+    df = load_results(tmp_path)
+    assert len(list(tmp_path.glob("*.parquet"))) == 1
+    assert df["failure"].isna().tolist() == [True, False] and df["failure"][1] == "lost_slot"
+    assert "nan" not in df["failure"].astype(str).str.lower().tolist()[1:]
+    assert df["mount_time_s"].isna().tolist() == [False, True]
