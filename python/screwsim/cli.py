@@ -390,6 +390,65 @@ def _cmd_sweep(args) -> int:
     return 0 if report.complete else 1
 
 
+def _cmd_robustness(args) -> int:
+    from .robustness import FACTORS, RobustnessStudy, plot_robustness, report
+
+    factors = tuple(FACTORS) if not args.factors else tuple(
+        f.strip() for f in args.factors.split(",") if f.strip())
+    base = None
+    if args.config or args.set or args.task:
+        from .config import parse_assignment
+
+        from .config import TrialConfig, load_config
+
+        start = load_config(args.config) if args.config else TrialConfig(task="fasten")
+        changes = dict(parse_assignment(t) for t in args.set or [])
+        if args.task is not None:
+            changes["task"] = args.task
+        changes.setdefault("protocol.estimate_error_shape", "circle")
+        base = start.with_changes(changes)
+    try:
+        study = RobustnessStudy(trials=args.trials, factors=factors, together=not args.no_all,
+                                targets_only=args.targets,
+                                task=base.task if base is not None else "fasten",
+                                first_seed=args.first_seed, workers=args.workers, base=base)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    pts = study.points()
+    errors = []
+    print(f"screwsim robustness: {len(pts)} point(s) x {study.trials} seed(s) of task "
+          f"{study.task!r} on {study.workers} process(es) -> {args.out}", flush=True)
+    if not args.report_only:
+        try:
+            reports = study.run(args.out, progress=None if not args.no_progress else False)
+        except RuntimeError as e:  # another run holds the dataset's lock
+            print(f"screwsim robustness: error: {e}", file=sys.stderr)
+            return 1
+        ran = sum(r.ran for r in reports)
+        errors = [e for r in reports for e in r.errors]
+        print(f"  ran {ran} trials ({sum(r.skipped for r in reports)} already done, "
+              f"{len(errors)} raised) in {sum(r.wall_time_s for r in reports):.0f} s wall")
+        for key, seed, msg in errors[:5]:
+            print(f"  error: trial {key} (seed {seed}): {msg}", file=sys.stderr)
+    table = study.table(args.out)
+    print(report(table))
+    if args.plot:
+        import matplotlib.pyplot as plt
+
+        fig = plot_robustness(table)
+        fig.savefig(args.plot, dpi=120)
+        plt.close(fig)
+        print(f"  plot: {args.plot}")
+    if args.csv:
+        table.to_csv(args.csv, index=False)
+        print(f"  table: {args.csv}")
+    if not args.report_only and errors:
+        print(f"  {len(errors)} trial(s) raised (not stored; a rerun retries them)",
+              file=sys.stderr)
+        return 1
+    return 0 if (table["n"] > 0).all() else 1
+
+
 def _cmd_view(args) -> int:
     from .config import run_config
     from .video import _headless
@@ -761,6 +820,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dry-run", action="store_true", help="print the points and stop")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("robustness", help="success rate against sensor faults, pose error and "
+                       "friction (curves with 95 %% CIs)",
+                       description="The robustness study: the task's success rate against F/T "
+                       "noise, bias, latency, head-centre estimate error and thread friction, "
+                       "one factor at a time, and with all target faults together; Wilson 95 %% "
+                       "intervals; the targets (>= 95 %%) marked. Each trial is a row of a "
+                       "Parquet dataset: killed and started again, it goes on where it stopped. "
+                       "Exit 1 if a point has no trials.")
+    p.add_argument("--trials", type=_int_at_least(1), default=100,
+                   help="seeds per point (default 100)")
+    p.add_argument("--workers", type=_int_at_least(1), default=2,
+                   help="local processes (default 2)")
+    p.add_argument("--factors", metavar="A,B", help="factors to vary (default all: noise, bias, "
+                   "latency, estimate_error, friction)")
+    p.add_argument("--targets", action="store_true",
+                   help="only the target points (each alone, all together) and the base")
+    p.add_argument("--no-all", action="store_true", help="without the all-together point")
+    p.add_argument("--first-seed", type=_int_at_least(0), default=0, help="first seed (0)")
+    p.add_argument("--out", metavar="DIR", default="robustness_results",
+                   help="the dataset folder (default robustness_results)")
+    p.add_argument("--plot", metavar="PNG", help="save the curves")
+    p.add_argument("--csv", metavar="CSV", help="save the table")
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: the table of what the dataset holds")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_config_args(p)
+    p.set_defaults(func=_cmd_robustness)
 
     p = sub.add_parser("bench", help="speed table, each beside a bare mj_step",
                        description="Real-time factor of a whole trial, thread wrench, control "

@@ -11,7 +11,7 @@ import imageio_ffmpeg
 import pytest
 from screwsim.cli import build_parser, main, paper_report
 
-COMMANDS = ["trial", "paper", "sweep", "bench", "view", "hold"]
+COMMANDS = ["trial", "paper", "sweep", "robustness", "bench", "view", "hold"]
 
 
 def run(capsys, *argv):
