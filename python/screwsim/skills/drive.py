@@ -69,7 +69,8 @@ class DriveParams:
         locate_angle, locate_speed: the slow turn that finds the screw's axis (rad, rad/s).
         realign_offsets: where, across the blade, the reinsertion looks for the slot in turn
             (m from where the blade came down).
-        realign_angle: each try sweeps the yaw from this far ahead to this far back (rad).
+        realign_angle: each try sweeps the yaw from this far ahead to this far back (rad); a
+            last one, on the axis, twice as far.
         realign_lift: how far the blade is lifted off the head between tries (m).
         realign_force: the force pressing the blade on the head while it sweeps (N).
     """
@@ -333,12 +334,24 @@ class Driver:
 
     def reinsert(self) -> None:
         p, sc = self.p, self.kn.screw
-        down = sc.slot_depth + p.lift + 0.5e-3
+        # fast to just above the head's top, then at the landing pace: a return lined up
+        # with the slot drops straight in, onto the floor (at 10 mm/s that impact is ~8 N
+        # and the blade bounces off the floor)
+        fast = max(p.lift - 0.3e-3, 0.0)
         contact = C.wrench_above(2, 0.5, label="contact", hold_ticks=3)
-        r = self.rec.run(self._phase(motion=C.Motion.line(
-            direction=(0, 0, 1), distance=down, speed=0.01, blend=0.05),
-            monitors=(contact,), duration=down / 0.01 + 0.2, label="reinsert",
-            reset_integrals=True))
+        r = None
+        if fast > 0:
+            r = self.rec.run(self._phase(motion=C.Motion.line(
+                direction=(0, 0, 1), distance=fast, speed=0.01, blend=0.05),
+                monitors=(contact,), duration=fast / 0.01 + 0.1, label="reinsert",
+                reset_integrals=True))
+        if r is None or r.outcome.label != "contact":
+            down = sc.slot_depth + 0.3e-3 + 0.5e-3
+            contact = C.wrench_above(2, 0.5, label="contact", hold_ticks=3)
+            r = self.rec.run(self._phase(motion=C.Motion.line(
+                direction=(0, 0, 1), distance=down, speed=p.land_speed, blend=0.02),
+                monitors=(contact,), duration=down / p.land_speed + 0.2, label="reinsert",
+                reset_integrals=r is None))
         if r.outcome.label != "contact":
             raise SkillAbort("lost_slot", "the blade found nothing on the way back in")
         # down in the slot when it met the floor: about where the floor was at the stroke's end
@@ -389,12 +402,20 @@ class Driver:
         R_WF, o = self.h.R_WF, self.h.p_WF
         p_c, R_c = self.rec.position, self.rec.rotation     # where the blade met the head
         across = np.cross(self.n, self._blade_dir())
-        A = p.realign_angle
-        # ahead (tightening) is joint 7 going up: only as far as its range allows (after a
-        # return of 0 the wrist is where the stroke ended, near the top of its range)
-        A_ahead = float(np.clip(3.05433 - 2 * self.rec.joint_margin - self.q7(), 0.0, A))
-        ahead = _rotz_about(-self.n, A_ahead)              # tightening is about -n
-        for target in p.realign_offsets:
+        q7_c = self.q7()                                    # joint 7 at R_c
+        # the tries across the blade; then one through a window twice as wide (the learnt
+        # return may be off by more than the window) where a try dipped deepest (the blade
+        # then nearly fitted the slot: the nearest offset, by the arm's kinematics)
+        tries = [(t, p.realign_angle) for t in p.realign_offsets] + [(None, 2 * p.realign_angle)]
+        dips: list[tuple[float, float]] = []
+        for target, A in tries:
+            if target is None:
+                target = max(dips)[1] if dips else 0.0
+            # ahead (tightening) is joint 7 going up: only as far as its range allows (after
+            # a return of 0 the wrist is where the stroke ended, near the top of its range;
+            # the tilted wrist turns up to ~1.2x the angle about the axis)
+            A_ahead = float(np.clip((3.05433 - 0.1 - q7_c) / 1.2, 0.0, A))
+            ahead = _rotz_about(-self.n, A_ahead)          # tightening is about -n
             above = p_c + target * across + p.realign_lift * self.n
             self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o),
                                                             R_WF.T @ (ahead @ R_c))),
@@ -419,6 +440,7 @@ class Driver:
                 monitors=(drop,), duration=(A + A_ahead) / 0.3 + 0.15, label="realign"))
             if dropped():
                 return True
+            dips.append((self.kn.depth(self.rec.position), target))
         # last: the screw may have turned under the blade (a loose screw caught by an edge):
         # on the axis, sweep back by up to half a turn (the slot repeats every pi)
         above = p_c + p.realign_lift * self.n

@@ -43,6 +43,7 @@ from .._native import core as _core
 from .base import Knowledge, Recorder, SkillAbort
 
 PFP = ("position", "position", "force", "position", "position", "position")
+JOINT7_LIMIT = 3.05433  # rad, the iiwa's A7 (+-175 deg)
 
 
 @dataclass(frozen=True)
@@ -340,6 +341,7 @@ class Mounter:
                 self.out.found, self.out.found_at = True, f"pass {k + 1}"
                 self.note(f"pass {k + 1}: the blade fell into the drive")
                 return
+            edge = self.rec.position - start
             r = self.probe(d)
             if r.outcome.label == "deep":
                 # past the rim the corner keeps sinking as the blade pivots on the rim; in a
@@ -347,6 +349,17 @@ class Mounter:
                 self.fence(d)
             if r.outcome.label == "far_wall" or self.depth() > floor:
                 self.note(f"pass {k + 1}: drive edge (far wall or floor after the edge)")
+                self.out.found, self.out.found_at = True, f"pass {k + 1}"
+                return
+            # no far wall, but an edge nearer the touchdown point than the head's radius less
+            # the estimate's error cannot be the rim (the head's centre is within that error
+            # of the estimate): it was the drive's, crossed at a flat angle, and the corner
+            # ran on along its wall
+            gone = float(np.linalg.norm(edge - (edge @ self.n) * self.n))
+            if gone < kn.screw.head_radius - p.estimate_error - 0.5e-3 \
+                    and r.outcome.label != "deep":
+                self.note(f"pass {k + 1}: an edge {gone * 1e3:.2f} mm from the touchdown point "
+                          "and no far wall: the drive's, crossed at a flat angle")
                 self.out.found, self.out.found_at = True, f"pass {k + 1}"
                 return
             self.note(f"pass {k + 1}: head boundary (no far wall within the probe)")
@@ -379,7 +392,8 @@ class Mounter:
         modes = ("impedance", "impedance", "force", "position", "position", "position")
         soft = C.ImpedanceGains(m_o=10.0, k_d=200.0, k_s=p.rotate_compliance)
         limit = math.pi / 2 + 0.1
-        for k, angle in enumerate((sign * limit, -2 * sign * limit)):
+        sweeps = self._sweeps(sign, limit)
+        for k, angle in enumerate(sweeps):
             drop = _core.TravelMonitor(label="dropped", direction=-n,
                                        distance=max(1e-5, floor - self.depth()))
             r = self.rotate(f, n, angle, label="rotation_1", modes=modes, monitors=(drop,),
@@ -388,6 +402,23 @@ class Mounter:
                 self.note(f"rotation 1: the blade dropped into the drive on sweep {k + 1}")
                 return True
         return False
+
+    def _sweeps(self, sign: float, limit: float) -> tuple[float, ...]:
+        """Rotation 1's sweeps about n: ``sign * limit`` first, then back through the start to
+        ``-sign * limit``, when joint 7 has the room; else one sweep of ``2 limit`` the way
+        it has room for (the blade is a line: any half turn of it meets the drive's
+        direction). Turning the tool about +n turns joint 7 the other way (the tool points
+        down)."""
+        q7 = float(self.rec.last.log.q[-1, 6])
+        margin = 2 * self.rec.joint_margin + 0.05
+        room = {+1.0: q7 - (-JOINT7_LIMIT + margin),    # about +n: joint 7 goes down
+                -1.0: (JOINT7_LIMIT - margin) - q7}
+        # the tilted tool turns joint 7 by up to ~1.2x the angle about n (measured)
+        room = {k: r / 1.25 for k, r in room.items()}
+        if room[sign] >= limit and room[-sign] >= limit:
+            return (sign * limit, -2 * sign * limit)
+        way = max(room, key=room.get)
+        return (way * min(2 * limit, room[way]),)
 
     def insert(self) -> None:
         p, kn, n = self.p, self.kn, self.n
