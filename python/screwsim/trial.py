@@ -661,9 +661,12 @@ def _drive_metrics(scene, rec, out, sig) -> dict:
 
 
 def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False, params=None,
-                record_every: int = 10, record_states: int | None = None) -> TrialResult:
+                record_every: int = 10, record_states: int | None = None,
+                inject=None) -> TrialResult:
     """Drive the screw from an inserted start (paper IV-A: ``iterations`` strokes, each with
-    its ratchet), or run it to seat (``to_seat``)."""
+    its ratchet), or run it to seat (``to_seat``). ``inject``: None, or a function
+    ``inject(recorder, scene)`` called before the first phase: fault injection for tests
+    (e.g. a ``recorder.before_phase`` hook that pulls on the tool during a stroke)."""
     from . import _core
     from . import control as C
     from .skills import Driver, DriveParams, Recorder, SkillAbort
@@ -683,6 +686,8 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     mujoco.mj_forward(m, d)
     _runner_sensor(setup, runner)
     drv = Driver(rec, kn, params)
+    if inject is not None:
+        inject(rec, scene)
     failure = None
     try:
         rec.run(C.Phase(duration=0.05, label="start"), control_point=np.zeros(3))

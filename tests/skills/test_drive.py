@@ -96,3 +96,32 @@ def test_drive_plot_shows_torque_angle_and_forces(tmp_path):
     with pytest.raises(ValueError, match="torque_angle"):
         screwsim.plots.plot_drive(screwsim.run_trial(seed=0, task="hold",
                                                       duration=0.05))
+
+
+def _pull_during_the_first_stroke(force_n):
+    """inject: from the first stroke on, pull the screwdriver up along the hole axis with
+    ``force_n`` (through MuJoCo's xfrc_applied: the F/T sensor reads it as a contact force, so
+    the axial servo backs off as it would from a blade riding up a worn slot)."""
+    def inject(rec, scene):
+        body = scene.model.body("screwdriver").id
+
+        def before(rec_, phase):
+            if phase.label == "stroke":
+                scene.data.xfrc_applied[body, :3] = (0.0, 0.0, force_n)
+        rec.before_phase = before
+    return inject
+
+
+@pytest.mark.parametrize("pull, cams_out", [(8.0, True), (2.0, False)])
+def test_a_blade_pulled_out_while_torquing_is_labelled_cam_out_never_success(pull, cams_out):
+    """A net axial force too small to keep the blade in (the 5 N servo against an 8 N pull):
+    the blade climbs out of the slot during the stroke and the trial ends as 'cam_out'. With a
+    2 N pull (3 N net on the blade) the same trial drives on."""
+    r = screwsim.run_trial(seed=0, task="drive", iterations=1,
+                           inject=_pull_during_the_first_stroke(pull))
+    if cams_out:
+        assert not r.success and r.failure == "cam_out"
+        assert [p.label for p in r.phases if p.name == "stroke"][-1] == "cam_out"
+    else:
+        assert r.success, r.failure
+        assert r.metrics["iterations"] >= 1

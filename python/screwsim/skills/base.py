@@ -95,6 +95,9 @@ class Recorder:
     state: object = field(default_factory=C.new_state)
     phases: list = field(default_factory=list)
     last: C.PhaseResult | None = None
+    # a test hook: called as before_phase(recorder, phase) before each phase runs (fault
+    # injection: forces on bodies, model changes); None in normal use
+    before_phase: object = None
     _chunks: list = field(default_factory=list)
 
     def run(self, phase: C.Phase, *, control_point=None, extra_monitors=()) -> C.PhaseResult:
@@ -103,6 +106,8 @@ class Recorder:
             self.runner.control_point = control_point
         limit = _core.JointLimitMonitor(label="joint_limit", margin=self.joint_margin)
         ph = phase.replace(monitors=tuple(phase.monitors) + tuple(extra_monitors) + (limit,))
+        if self.before_phase is not None:
+            self.before_phase(self, ph)
         res = C.run_phase(self.runner, ph, state=self.state)
         self.last = res
         o = res.outcome
