@@ -278,6 +278,27 @@ class Mounter:
         x = self.rec.position - point
         return float(np.linalg.norm(x - (x @ self.n) * self.n))
 
+    def _back_towards(self, target: np.ndarray, d: np.ndarray) -> None:
+        """Slide the pressed corner half way back to ``target`` ({w}), horizontally."""
+        self._slide_to(target, d, fraction=0.5)
+
+    def _slide_to(self, target: np.ndarray, d: np.ndarray, fraction: float = 1.0) -> None:
+        """Slide the pressed corner ``fraction`` of the way to ``target`` ({w}),
+        horizontally."""
+        p = self.p
+        f = self.frame(d)
+        step = target - self.rec.position
+        step = step - (step @ self.n) * self.n
+        dist = fraction * float(np.linalg.norm(step))
+        if dist < 0.1e-3:
+            return
+        u = f.R_WF.T @ (step / np.linalg.norm(step))
+        modes = ("position", "position", "force", "position", "position", "position")
+        self.rec.run(C.Phase(frame=f, modes=modes, force=self.fn,
+                             motion=C.Motion.line(direction=(u[0], u[1], 0.0), distance=dist,
+                                                  speed=p.slide_speed / 2, blend=0.03),
+                             duration=dist / (p.slide_speed / 2) + 0.1, label="back"))
+
     def probe(self, d: np.ndarray):
         """Creep on along d after an edge: a drive's far wall stops the corner (paper II-B.3)."""
         p = self.p
@@ -361,6 +382,9 @@ class Mounter:
                 self.note(f"pass {k + 1}: an edge {gone * 1e3:.2f} mm from the touchdown point "
                           "and no far wall: the drive's, crossed at a flat angle")
                 self.out.found, self.out.found_at = True, f"pass {k + 1}"
+                # the corner ran on along the drive's wall, perhaps to the rim: back half way
+                # towards the edge, pressing (still in the drive, away from the rim)
+                self._back_towards(start + edge, d)
                 return
             self.note(f"pass {k + 1}: head boundary (no far wall within the probe)")
         raise SkillAbort("search_exhausted", f"no drive after {len(passes)} passes")
@@ -371,7 +395,7 @@ class Mounter:
         return self.kn.horizontal(self.rec.rotation[:, 0] *
                                   np.sign(self.rec.runner.control_point[0]))
 
-    def rotation_1(self) -> bool:
+    def rotation_1(self, retry: bool = True) -> bool:
         """Rotation 1 (II-C): turn about the head normal through the tip point, the tip
         compliant across (impedance, as the paper's contact c2) and pressed down, until the
         blade lines up with the drive and drops in. The blade is a line, so it lines up within
@@ -382,6 +406,7 @@ class Mounter:
         d = self.corner_direction()
         f = self.frame(d)
         self.rec.run(C.Phase(frame=f, modes=PFP, force=self.fn, duration=0.1, label="feel"))
+        start = self.rec.position
         F = self.rec.mean_wrench()[:3]
         Fh = F - (F @ n) * n
         sign = 1.0
@@ -401,6 +426,12 @@ class Mounter:
             if r.outcome.label == "dropped":
                 self.note(f"rotation 1: the blade dropped into the drive on sweep {k + 1}")
                 return True
+        # a corner against a wall, too near it for the blade to fit when lined up: the wall's
+        # force points into the drive; once more, from half a millimetre that way
+        if retry and np.linalg.norm(Fh) > 0.15 * p.normal_force:
+            self.note("rotation 1: no drop; again from 0.5 mm off the wall")
+            self._slide_to(start + 0.5e-3 * Fh / np.linalg.norm(Fh), d)
+            return self.rotation_1(retry=False)
         return False
 
     def _sweeps(self, sign: float, limit: float) -> tuple[float, ...]:
