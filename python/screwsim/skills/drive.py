@@ -343,14 +343,27 @@ class Driver:
         if fast > 0:
             r = self.rec.run(self._phase(motion=C.Motion.line(
                 direction=(0, 0, 1), distance=fast, speed=0.01, blend=0.05),
-                monitors=(contact,), duration=fast / 0.01 + 0.1, label="reinsert",
+                monitors=(contact,), duration=fast / 0.01 + 0.03, label="reinsert",
                 reset_integrals=True))
-        if r is None or r.outcome.label != "contact":
-            down = sc.slot_depth + 0.3e-3 + 0.5e-3
+        # then past the head's top at the landing pace; no contact there: the blade is in the
+        # slot, so on fast to just above where the floor was, and slowly onto it
+        stages = [(0.6e-3, p.land_speed)]
+        after_top = self.kn.depth(self.rec.position) + 0.6e-3
+        stages.append((max(self._floor_depth - 0.4e-3 - after_top, 0.0), 0.01))
+        stages.append((None, p.land_speed))
+        for dist, speed in stages:
+            if r is not None and r.outcome.label == "contact":
+                break
+            pad = 0.03  # the motion's blend; each stage hands over to the next
+            if dist is None:  # the rest, down to half a millimetre past the floor
+                dist = max(self._floor_depth - self.kn.depth(self.rec.position), 0.0) + 0.5e-3
+                pad = 0.2
+            if dist <= 0:
+                continue
             contact = C.wrench_above(2, 0.5, label="contact", hold_ticks=3)
             r = self.rec.run(self._phase(motion=C.Motion.line(
-                direction=(0, 0, 1), distance=down, speed=p.land_speed, blend=0.02),
-                monitors=(contact,), duration=down / p.land_speed + 0.2, label="reinsert",
+                direction=(0, 0, 1), distance=dist, speed=speed, blend=0.02),
+                monitors=(contact,), duration=dist / speed + pad, label="reinsert",
                 reset_integrals=r is None))
         if r.outcome.label != "contact":
             raise SkillAbort("lost_slot", "the blade found nothing on the way back in")
