@@ -144,6 +144,10 @@ def _print_result(cfg, result) -> None:
           f"thread k {cfg.scene.thread_stiffness:.3g} N/m^3, mu {cfg.scene.thread_friction:g}")
     print(f"  drawn       head at {np.array2string(head, precision=4)} m, drive angle "
           f"{setup.scene.drive_angle:.4f} rad, estimate off by {err * 1e3:.3f} mm")
+    if cfg.sensor.enabled:
+        faults = {k: val for k, val in cfg.to_dict().items()
+                  if k.startswith("sensor.") and val not in (0.0, float("inf"))}
+        print("  sensor      " + ", ".join(f"{k[7:]} {val:g}" for k, val in faults.items()))
     rows = [[p.name, f"{p.t_start:.3f}", f"{p.t_end:.3f}", p.reason, p.label]
             for p in result.phases]
     if len(rows) > 24:  # a long trial: one row per kind of phase

@@ -172,3 +172,13 @@ def test_view_without_a_display_says_so_and_exits_1(capsys, monkeypatch):
 def test_parser_lists_every_command():
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     assert sorted(sub.choices) == sorted(COMMANDS)
+
+
+def test_trial_with_sensor_faults_says_so(capsys):
+    code, out, _ = run(capsys, "trial", "--task", "hold", "--seed", "0", "--set",
+                       "options.duration=0.1", "--set", "sensor.force_noise=0.05", "--set",
+                       "sensor.latency=0.002")
+    assert code == 0 and "sensor      force_noise 0.05, latency 0.002" in out
+    code, out, _ = run(capsys, "trial", "--task", "hold", "--seed", "0", "--set",
+                       "options.duration=0.1")
+    assert code == 0 and "sensor " not in out
