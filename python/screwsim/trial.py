@@ -528,22 +528,27 @@ def _hold_phase():
     return C.Phase(duration=0.05, label="start")
 
 
-def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "centre",
-                               "rotation_2", "seat")) -> dict:
-    """Mean / min / max of the normal force the controller saw (its filtered F/T signal along
-    z of the phase's frame) in the force-servoed phases, after transients: from 0.1 s after a
-    phase starts to 0.05 s before it ends (an edge, a drop or a wall ends it)."""
-    out = {}
-    by_name: dict[str, list] = {}
+def _steady(rec, names):
+    """(phase name, log rows) of the recorded phases named in ``names``, in steady state: from
+    0.1 s after each starts to 0.05 s before it ends (an edge, a drop or a wall ends it)."""
     for (chunk, i) in rec._chunks:
         ph = rec.phases[i]
         if ph.name not in names:
             continue
         t = chunk[:, 0]
-        keep = (t >= ph.t_start + 0.1) & (t <= ph.t_end - 0.05)
-        seen = -chunk[keep, 48 + 2]  # aux2: filtered force on the tool along z of {f}
+        yield ph.name, chunk[(t >= ph.t_start + 0.1) & (t <= ph.t_end - 0.05)]
+
+
+def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "centre",
+                               "rotation_2", "seat")) -> dict:
+    """Mean / min / max of the normal force the controller saw (its filtered F/T signal along
+    z of the phase's frame) in the force-servoed phases, after transients (:func:`_steady`)."""
+    out = {}
+    by_name: dict[str, list] = {}
+    for name, rows in _steady(rec, names):
+        seen = -rows[:, 48 + 2]  # aux2: filtered force on the tool along z of {f}
         if len(seen):
-            by_name.setdefault(ph.name, []).append(seen)
+            by_name.setdefault(name, []).append(seen)
     for name, parts in by_name.items():
         x = np.concatenate(parts)
         out[f"fn_{name}_mean"] = float(x.mean())
@@ -556,14 +561,7 @@ def _tangential_stats(rec, names=("stroke",)) -> dict:
     """The tangential forces the controller saw (filtered F/T signal along x and y of the
     phase's frame) in steady torquing (the same windows as :func:`_force_stats`): the largest
     magnitude and the RMS (N)."""
-    parts = []
-    for (chunk, i) in rec._chunks:
-        ph = rec.phases[i]
-        if ph.name not in names:
-            continue
-        t = chunk[:, 0]
-        keep = (t >= ph.t_start + 0.1) & (t <= ph.t_end - 0.05)
-        parts.append(-chunk[keep, 48:50])
+    parts = [-rows[:, 48:50] for _, rows in _steady(rec, names)]
     if not parts or not sum(len(x) for x in parts):
         return {"tangential_force_max_n": float("nan"), "tangential_force_rms_n": float("nan")}
     x = np.concatenate(parts)
@@ -589,6 +587,7 @@ def _inserted_posture(scene, kn, margin: float = 0.15):
     between the two that fit the slot as the one leaving joint 7 the most room to tighten.
     Uses the scene's truth: it is the trial's initial condition, not the skill's knowledge."""
     from .kinematics import solve_ik, tool_down
+    from .skills.base import JOINT7_LIMIT
 
     m = scene.model
     sc, cfg = scene.config.screw, scene.config
@@ -600,8 +599,8 @@ def _inserted_posture(scene, kn, margin: float = 0.15):
             q = solve_ik(m, tip, tool_down(yaw=yaw + math.pi, tilt=0.0))
         except ValueError:
             continue
-        room = 3.05433 - margin - q[6]
-        if q[6] > -3.05433 + margin and (best is None or room > best[0]):
+        room = JOINT7_LIMIT - margin - q[6]
+        if q[6] > -JOINT7_LIMIT + margin and (best is None or room > best[0]):
             best = (room, q)
     if best is None:
         raise RuntimeError("no inserted posture within the joint limits")
@@ -746,6 +745,7 @@ def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
     ``driving_time_s`` (from the end of mounting to the end of tightening)."""
     from . import control as C
     from .skills import Driver, DriveParams, SkillAbort
+    from .skills.base import JOINT7_LIMIT
 
     t0 = time.perf_counter()
     scene, rec, kn, failure, metrics = _mount(setup, mount_params, record_every,
@@ -760,7 +760,7 @@ def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
             drv.press()
             # the slot's yaw the search found may leave the wrist little room to tighten:
             # ratchet back by pi first (the skill reads its own joint angle, not the slot)
-            q7_max = 3.05433 - p.joint_margin
+            q7_max = JOINT7_LIMIT - p.joint_margin
             if q7_max - drv.q7() < p.locate_angle + 1.0 and drv.q7() - math.pi > -q7_max:
                 drv.ratchet(math.pi)
             drv.locate_axis()

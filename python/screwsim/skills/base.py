@@ -21,6 +21,7 @@ from ..screws import ScrewSpec
 from ..trial import PhaseRecord
 
 UP = np.array([0.0, 0.0, 1.0])
+JOINT7_LIMIT = 3.05433  # rad, the iiwa's A7 (+-175 deg; models/iiwa14.xml)
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ import numpy as np
 from .. import _validate as v
 from .. import control as C
 from .._native import core as _core
-from .base import Knowledge, Recorder, SkillAbort
+from .base import JOINT7_LIMIT, Knowledge, Recorder, SkillAbort
 
 
 @dataclass(frozen=True)
@@ -419,6 +419,31 @@ class Driver:
         # the tries across the blade; then one through a window twice as wide (the learnt
         # return may be off by more than the window) where a try dipped deepest (the blade
         # then nearly fitted the slot: the nearest offset, by the arm's kinematics)
+        def touch_down(above: np.ndarray, R: np.ndarray) -> bool:
+            """To ``above`` with orientation R, then slowly down onto the head: dropped?"""
+            self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o), R_WF.T @ R)),
+                                     duration=0.3, label="realign_move", reset_integrals=True))
+            touch = C.wrench_above(2, 0.3, label="contact", hold_ticks=3)
+            down = p.realign_lift + 0.5e-3
+            self.rec.run(self._phase(motion=C.Motion.line(direction=(0, 0, 1), distance=down,
+                                                          speed=0.005, blend=0.02),
+                                     monitors=(touch,), duration=down / 0.005 + 0.1,
+                                     label="realign_touch"))
+            return dropped()
+
+        def sweep(angle: float, speed: float, blend: float, pad: float, label: str) -> bool:
+            """Turn back by ``angle`` pressing lightly, compliant across, until the blade
+            drops to ``floor``: dropped?"""
+            drop = _core.TravelMonitor(label="dropped", direction=-self.n,
+                                       distance=max(floor - self.kn.depth(self.rec.position),
+                                                    1e-5))
+            self.rec.run(self._phase(
+                modes=("impedance", "impedance", "force", "position", "position", "position"),
+                force=(0, 0, p.realign_force, 0, 0, 0), impedance=C.ImpedanceGains(k_s=1000.0),
+                motion=C.Motion.rotation(axis=(0, 0, 1), angle=-angle, speed=speed, blend=blend),
+                monitors=(drop,), duration=angle / speed + pad, label=label))
+            return dropped()
+
         tries = [(t, p.realign_angle) for t in p.realign_offsets] + [(None, 2 * p.realign_angle)]
         dips: list[tuple[float, float]] = []
         for target, A in tries:
@@ -427,56 +452,21 @@ class Driver:
             # ahead (tightening) is joint 7 going up: only as far as its range allows (after
             # a return of 0 the wrist is where the stroke ended, near the top of its range;
             # the tilted wrist turns up to ~1.2x the angle about the axis)
-            A_ahead = float(np.clip((3.05433 - 0.1 - q7_c) / 1.2, 0.0, A))
+            A_ahead = float(np.clip((JOINT7_LIMIT - 0.1 - q7_c) / 1.2, 0.0, A))
             ahead = _rotz_about(-self.n, A_ahead)          # tightening is about -n
-            above = p_c + target * across + p.realign_lift * self.n
-            self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o),
-                                                            R_WF.T @ (ahead @ R_c))),
-                                     duration=0.3, label="realign_move", reset_integrals=True))
-            touch = C.wrench_above(2, 0.3, label="contact", hold_ticks=3)
-            down = p.realign_lift + 0.5e-3
-            self.rec.run(self._phase(motion=C.Motion.line(direction=(0, 0, 1), distance=down,
-                                                          speed=0.005, blend=0.02),
-                                     monitors=(touch,), duration=down / 0.005 + 0.1,
-                                     label="realign_touch"))
-            if dropped():
+            if touch_down(p_c + target * across + p.realign_lift * self.n, ahead @ R_c):
                 return True
-            drop = _core.TravelMonitor(label="dropped", direction=-self.n,
-                                       distance=max(floor - self.kn.depth(self.rec.position),
-                                                    1e-5))
-            self.rec.run(self._phase(
-                modes=("impedance", "impedance", "force", "position", "position", "position"),
-                force=(0, 0, p.realign_force, 0, 0, 0),
-                impedance=C.ImpedanceGains(k_s=1000.0),
-                motion=C.Motion.rotation(axis=(0, 0, 1), angle=-(A + A_ahead), speed=0.3,
-                                         blend=0.05),
-                monitors=(drop,), duration=(A + A_ahead) / 0.3 + 0.15, label="realign"))
-            if dropped():
+            if sweep(A + A_ahead, 0.3, 0.05, 0.15, "realign"):
                 return True
             dips.append((self.kn.depth(self.rec.position), target))
         # last: the screw may have turned under the blade (a loose screw caught by an edge):
         # on the axis, sweep back by up to half a turn (the slot repeats every pi)
-        above = p_c + p.realign_lift * self.n
-        self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o), R_WF.T @ R_c)),
-                                 duration=0.3, label="realign_move", reset_integrals=True))
-        touch = C.wrench_above(2, 0.3, label="contact", hold_ticks=3)
-        down = p.realign_lift + 0.5e-3
-        self.rec.run(self._phase(motion=C.Motion.line(direction=(0, 0, 1), distance=down,
-                                                      speed=0.005, blend=0.02),
-                                 monitors=(touch,), duration=down / 0.005 + 0.1,
-                                 label="realign_touch"))
-        if dropped():
+        if touch_down(p_c + p.realign_lift * self.n, R_c):
             return True
-        drop = _core.TravelMonitor(label="dropped", direction=-self.n,
-                                   distance=max(floor - self.kn.depth(self.rec.position), 1e-5))
         # backwards is joint 7 going down: as far as its range allows
-        turn = min(math.pi, self.q7() + 3.05433 - p.joint_margin)
+        turn = min(math.pi, self.q7() + JOINT7_LIMIT - p.joint_margin)
         if turn > 0.1:
-            self.rec.run(self._phase(
-                modes=("impedance", "impedance", "force", "position", "position", "position"),
-                force=(0, 0, p.realign_force, 0, 0, 0), impedance=C.ImpedanceGains(k_s=1000.0),
-                motion=C.Motion.rotation(axis=(0, 0, 1), angle=-turn, speed=0.5, blend=0.1),
-                monitors=(drop,), duration=turn / 0.5 + 0.3, label="realign_turn"))
+            sweep(turn, 0.5, 0.1, 0.3, "realign_turn")
         return dropped()
 
     def _blade_dir(self) -> np.ndarray:
@@ -539,7 +529,7 @@ class Driver:
     def run(self, *, iterations: int | None = None, to_seat: bool = False) -> DriveOutcome:
         """``iterations`` strokes (each with its ratchet), and/or run to seat."""
         p = self.p
-        q7_max = 3.05433 - p.joint_margin
+        q7_max = JOINT7_LIMIT - p.joint_margin
         t_iter = self.rec.time
         k = 0
         while True:

@@ -40,10 +40,9 @@ import numpy as np
 from .. import _validate as v
 from .. import control as C
 from .._native import core as _core
-from .base import Knowledge, Recorder, SkillAbort
+from .base import JOINT7_LIMIT, Knowledge, Recorder, SkillAbort
 
 PFP = ("position", "position", "force", "position", "position", "position")
-JOINT7_LIMIT = 3.05433  # rad, the iiwa's A7 (+-175 deg)
 
 
 @dataclass(frozen=True)
@@ -278,10 +277,6 @@ class Mounter:
         x = self.rec.position - point
         return float(np.linalg.norm(x - (x @ self.n) * self.n))
 
-    def _back_towards(self, target: np.ndarray, d: np.ndarray) -> None:
-        """Slide the pressed corner half way back to ``target`` ({w}), horizontally."""
-        self._slide_to(target, d, fraction=0.5)
-
     def _slide_to(self, target: np.ndarray, d: np.ndarray, fraction: float = 1.0) -> None:
         """Slide the pressed corner ``fraction`` of the way to ``target`` ({w}),
         horizontally."""
@@ -384,7 +379,7 @@ class Mounter:
                 self.out.found, self.out.found_at = True, f"pass {k + 1}"
                 # the corner ran on along the drive's wall, perhaps to the rim: back half way
                 # towards the edge, pressing (still in the drive, away from the rim)
-                self._back_towards(start + edge, d)
+                self._slide_to(start + edge, d, fraction=0.5)
                 return
             self.note(f"pass {k + 1}: head boundary (no far wall within the probe)")
         raise SkillAbort("search_exhausted", f"no drive after {len(passes)} passes")
