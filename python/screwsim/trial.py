@@ -285,6 +285,12 @@ def signals_digest(signals: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
+def _check_inject(inject) -> None:
+    if inject is not None and not callable(inject):
+        raise TypeError(f"inject must be None or a callable (a fault-injection hook), got "
+                        f"{type(inject).__name__}")
+
+
 def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None,
                record_states: int | None = None) -> TrialResult:
     """Hold the tool 20 mm above the estimated head centre and read the F/T sensor.
@@ -301,6 +307,7 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None,
     from .kinematics import solve_ik, tool_down
     from .sim import Simulation
 
+    _check_inject(inject)
     t0 = time.perf_counter()
     scene = build_scene(setup.scene)
     sim = Simulation(scene)
@@ -672,6 +679,7 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
 
     import mujoco
 
+    _check_inject(inject)
     t0 = time.perf_counter()
     params = DriveParams() if params is None else params
     scene = build_scene(setup.scene)

@@ -125,3 +125,9 @@ def test_a_blade_pulled_out_while_torquing_is_labelled_cam_out_never_success(pul
     else:
         assert r.success, r.failure
         assert r.metrics["iterations"] >= 1
+
+
+@pytest.mark.parametrize("task", ["drive", "hold"])
+def test_an_inject_hook_that_is_not_callable_is_a_type_error_naming_it(task):
+    with pytest.raises(TypeError, match="inject must be None or a callable"):
+        screwsim.run_trial(seed=0, task=task, inject=3)
