@@ -43,7 +43,22 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
           f"{t['tangential_force_rms_n'].median():.3f} N")
     assert 4.8 < lo.median() and hi.median() < 5.2
     assert (lo > 3.0).all() and (hi < 7.5).all()
-    assert t["tangential_force_max_n"].median() < 1.0
+    # tangential: the paper's band is +-0.03 N; the strokes' soft admittance across the axis
+    # keeps the blade on both slot walls (measured median max 0.023 N, RMS 0.006 N)
+    assert t["tangential_force_max_n"].median() < 0.05
+    assert t["tangential_force_rms_n"].median() < 0.02
+
+
+def test_with_the_papers_stiff_stroke_admittance_one_wall_pushes_the_head_sideways():
+    """The mechanism behind DriveParams.stroke_admittance: with the paper's K_d = 4000 N s/m
+    across the axis the blade cannot follow its drift across the slot, one wall carries the
+    torque and the sensor reads its push (~0.5 N); the default soft admittance does not."""
+    stiff = screwsim.DriveParams(stroke_admittance=screwsim.control.AdmittanceGains())
+    r_stiff = screwsim.run_trial(seed=0, task="drive", iterations=1, params=stiff)
+    r_soft = screwsim.run_trial(seed=0, task="drive", iterations=1)
+    assert r_stiff.success and r_soft.success
+    assert r_stiff.metrics["tangential_force_max_n"] > 0.3
+    assert r_soft.metrics["tangential_force_max_n"] < 0.1
 
 
 def test_fasten_mounts_and_seats_every_screw_at_the_target_torque(fasten_table):

@@ -51,7 +51,19 @@ class DriveParams:
         joint_margin: a stroke ends when a joint comes this close to a limit (rad).
         lift: how far the blade is lifted out of the slot between strokes (m, above its floor).
         reset_speed: speed of the wrist's return (rad/s).
-        admittance: the tangential axes' admittance (paper III-B: M_o 10, K_d 4000, K_s 100).
+        admittance: the tangential axes' admittance (paper III-B: M_o 10, K_d 4000, K_s 100),
+            for every torquing phase but the strokes (engaging, relaxing, tightening).
+        stroke_admittance: the admittance during strokes: the paper's on the tilts, much
+            softer on the two translations across the axis (M_o 1 kg, K_d 8 N s/m, K_s
+            15 N/m). The blade turns the screw through the slot's walls, and a stroke turns
+            about the control point, which is on the screw's axis only as well as
+            ``locate_axis`` found it (tens of micrometres): the blade's centre then drifts
+            across the slot, and with the paper's K_d the admittance cannot follow the drift
+            (that would take K_d x drift speed, ~1 N at 3 rad/s). One wall alone then carries
+            the torque, and its push, torque / blade half-width (~0.5 N), is the tangential
+            force the sensor reads. Soft across, the blade follows and stays on both walls (a
+            couple, no net force): median largest tangential force 0.02 N instead of 0.65 N
+            over the paper protocol (docs/CONTROL.md, benchmarks/study_tangential.py).
         force_gains: the axial force servo's gains. The axial damping kv (1/s) must be well
             above the library's default 20: pressed on the screw, the arm's ~7 kg along the
             axis sits on the thread's ~1e6 N/m, a 60 Hz mode that kv = 20 leaves ringing
@@ -82,6 +94,9 @@ class DriveParams:
     lift: float = 1.0e-3
     reset_speed: float = 5.0
     admittance: C.AdmittanceGains = field(default_factory=C.AdmittanceGains)
+    stroke_admittance: C.AdmittanceGains = field(default_factory=lambda: C.AdmittanceGains(
+        M_o=(1.0, 1.0, 10.0, 10.0, 10.0, 10.0), K_d=(8.0, 8.0, 4000.0, 4000.0, 4000.0, 4000.0),
+        K_s=(15.0, 15.0, 100.0, 100.0, 100.0, 100.0)))
     force_gains: C.ForceGains = field(default_factory=lambda: C.ForceGains(ki=5.0, kv=100.0))
     seat_torque: float = 1.0e-3
     snug_torque: float = 0.03
@@ -113,8 +128,9 @@ class DriveParams:
         if not self.snug_torque < self.target_torque:
             raise ValueError(f"snug_torque must be below target_torque={self.target_torque}, "
                              f"got {self.snug_torque}")
-        if not isinstance(self.admittance, C.AdmittanceGains):
-            raise TypeError("admittance must be a screwsim.control.AdmittanceGains")
+        for name in ("admittance", "stroke_admittance"):
+            if not isinstance(getattr(self, name), C.AdmittanceGains):
+                raise TypeError(f"{name} must be a screwsim.control.AdmittanceGains")
         if not isinstance(self.force_gains, C.ForceGains):
             raise TypeError("force_gains must be a screwsim.control.ForceGains")
 
@@ -196,17 +212,22 @@ class Driver:
         return float(self.rec.last.log.q[-1, 6])
 
     # -- phases ---------------------------------------------------------------------------
-    def torque_phase(self, angle: float, speed: float, *, label: str, monitors=()):
+    def torque_phase(self, angle: float, speed: float, *, label: str, monitors=(),
+                     admittance: C.AdmittanceGains | None = None,
+                     reset_integrals: bool = False):
         """Turn by ``angle`` about the hole's axis (tightening: > 0 about h_z) pressing
-        ``axial_force``, the tangential axes in admittance."""
+        ``axial_force``, the tangential axes in admittance (``admittance``, default the
+        parameters' ``admittance``)."""
         p = self.p
         modes = ("admittance", "admittance", "force", "admittance", "admittance", "position")
-        ph = self._phase(modes=modes, force=(0, 0, p.axial_force, 0, 0, 0),
-                     force_ramp=0.05, admittance=p.admittance, force_gains=p.force_gains,
+        ph = self._phase(modes=modes, force=(0, 0, p.axial_force, 0, 0, 0), force_ramp=0.05,
+                     admittance=p.admittance if admittance is None else admittance,
+                     force_gains=p.force_gains,
                      motion=C.Motion.rotation(axis=(0, 0, 1), angle=angle, speed=speed,
                                               blend=min(0.1, 0.4 * abs(angle) / speed)),
                      screw_pitch=self.kn.screw.pitch, monitors=monitors,
-                     duration=abs(angle) / speed + 0.2, label=label)
+                     duration=abs(angle) / speed + 0.2, label=label,
+                     reset_integrals=reset_integrals)
         return self.rec.run(ph, control_point=self.cp)
 
     def locate_axis(self) -> np.ndarray:
@@ -276,7 +297,7 @@ class Driver:
         p = self.p
         near = _core.JointLimitMonitor(label="joint_near", margin=p.joint_margin)
         snug = C.wrench_above(5, p.snug_torque, label="snug", hold_ticks=20)
-        r = self.torque_phase(angle, p.speed, label="stroke",
+        r = self.torque_phase(angle, p.speed, label="stroke", admittance=p.stroke_admittance,
                               monitors=(near, snug, self._cam_out_monitor()))
         self.record_torque(r)
         self._check_cam_out(r)
@@ -294,7 +315,11 @@ class Driver:
         sc, tool = self.kn.screw, self.kn.tool
         lead = math.atan2(max(sc.slot_width - tool.blade_thickness, 0.0), tool.blade_width)
         if lead > 1e-3:
-            self.record_torque(self.torque_phase(-lead, 0.5, label="relax"))
+            # the servo's integrals belong to the stroke's gains: with other gains here they
+            # would drag the blade (by millimetres, along the slot, after a soft stroke)
+            fresh = p.stroke_admittance != p.admittance
+            self.record_torque(self.torque_phase(-lead, 0.5, label="relax",
+                                                 reset_integrals=fresh))
         self._slot_R = self.rec.rotation
         self._slot_p = self.rec.position
         self._floor_depth = self.kn.depth(self.rec.position)
