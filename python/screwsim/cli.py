@@ -31,8 +31,9 @@ import numpy as np
 # (a missing column prints "n/a"):
 #   mount: drive_found, inserted, mount_time_s (simulated s), normal_force_min_n/_max_n (N,
 #          the signal the controller sees, sliding on the head), fn_<phase>_mean/_min/_max
-#   drive: mean_iteration_time_s, iterations, axial_force_min_n/_max_n (steady torquing),
-#          tangential_force_max_n/_rms_n
+#   drive: mean_iteration_time_s, iterations, axial_force_cruise_min_n/_max_n and
+#          tangential_force_cruise_max_n/_rms_n (steady torquing: the strokes' constant-speed
+#          parts), axial_force_min_n/_max_n, tangential_force_max_n/_rms_n (whole strokes)
 #   fasten: seated, final_torque_nm, clamp_force_n
 PAPER_TASKS = ("mount", "drive", "fasten")
 
@@ -273,19 +274,21 @@ def _slide_band(m) -> str | None:
     return _band(m, "normal_force_min_n", "normal_force_max_n") + f" ({n} trials slid)"
 
 
-def _torquing_band(d) -> str | None:
-    if _col(d, "axial_force_min_n") is None:
+def _torquing_band(d, lo_col="axial_force_min_n", hi_col="axial_force_max_n") -> str | None:
+    if _col(d, lo_col) is None:
         return None
-    lo, hi = d["axial_force_min_n"], d["axial_force_max_n"]
+    lo, hi = d[lo_col], d[hi_col]
+    inside = int(((lo >= 4.98) & (hi <= 5.02)).sum())
     return (f"median [{lo.median():.3f}, {hi.median():.3f}] N; extremes "
-            f"[{lo.min():.3g}, {hi.max():.3g}] N")
+            f"[{lo.min():.3g}, {hi.max():.3g}] N; {inside}/{len(d)} trials inside")
 
 
-def _tangential(d) -> str | None:
-    if _col(d, "tangential_force_max_n") is None:
+def _tangential(d, max_col="tangential_force_max_n", rms_col="tangential_force_rms_n"):
+    if _col(d, max_col) is None:
         return None
-    return (f"median max |f| {d['tangential_force_max_n'].median():.2f} N, RMS "
-            f"{d['tangential_force_rms_n'].median():.2f} N")
+    inside = int((d[max_col] <= 0.03).sum())
+    return (f"median max |f| {d[max_col].median():.3f} N (worst {d[max_col].max():.3g}), RMS "
+            f"{d[rms_col].median():.3f} N; {inside}/{len(d)} trials inside")
 
 
 def _seated(f) -> str | None:
@@ -329,9 +332,16 @@ PAPER_ROWS = [
     ("normal force sliding along the slot", "1 +/- 0.03 N", "same band, measured",
      lambda m, d, f: _phase_means(m, ("to_boundary", "centre")),
      "mount: fn_to_boundary_*, fn_centre_*"),
-    ("axial force while torquing", "5 +/- 0.02 N", "same band, measured",
+    ("axial force, steady torquing", "5 +/- 0.02 N", "same band, measured",
+     lambda m, d, f: _torquing_band(d, "axial_force_cruise_min_n", "axial_force_cruise_max_n"),
+     "drive: axial_force_cruise_min_n, axial_force_cruise_max_n"),
+    ("tangential forces, steady torquing", "+/- 0.03 N", "same band, measured",
+     lambda m, d, f: _tangential(d, "tangential_force_cruise_max_n",
+                                 "tangential_force_cruise_rms_n"),
+     "drive: tangential_force_cruise_max_n"),
+    ("axial force, whole strokes", "-", "reported",
      lambda m, d, f: _torquing_band(d), "drive: axial_force_min_n, axial_force_max_n"),
-    ("tangential forces while torquing", "+/- 0.03 N", "same band, measured",
+    ("tangential forces, whole strokes", "-", "reported",
      lambda m, d, f: _tangential(d), "drive: tangential_force_max_n"),
     ("whole-trial speed (per core)", "-", ">= 50x real time",
      lambda m, d, f: _speed(m, d, f), "sim_time_s, wall_time_s"),

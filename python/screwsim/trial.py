@@ -576,6 +576,37 @@ def _tangential_stats(rec, names=("stroke",)) -> dict:
             "tangential_force_rms_n": float(np.sqrt((x ** 2).mean()))}
 
 
+#: Settling allowed after a stroke's acceleration before its torquing counts as steady (s).
+CRUISE_SETTLE_S = 0.2
+
+
+def _cruise_stats(rec, windows, settle: float = CRUISE_SETTLE_S) -> dict:
+    """The forces the controller saw (filtered F/T signal in the phase's frame) in steady
+    torquing proper: in each stroke's constant-speed part (``DriveOutcome.cruise_windows``),
+    from ``settle`` after its acceleration to the start of its deceleration. Axial band
+    ``axial_force_cruise_min_n`` / ``_max_n``; tangential ``tangential_force_cruise_max_n``
+    (largest |f| of the two axes) and ``_rms_n`` (N); NaN without such a window."""
+    parts = []
+    for chunk, i in rec._chunks:
+        if rec.phases[i].name != "stroke":
+            continue
+        t = chunk[:, 0]
+        for a, b in windows:
+            keep = (t >= a + settle) & (t <= b)
+            if keep.any():
+                parts.append(chunk[keep])
+    nan = float("nan")
+    if not parts:
+        return {"axial_force_cruise_min_n": nan, "axial_force_cruise_max_n": nan,
+                "tangential_force_cruise_max_n": nan, "tangential_force_cruise_rms_n": nan}
+    rows = np.concatenate(parts)
+    axial, tang = -rows[:, 48 + 2], -rows[:, 48:50]
+    return {"axial_force_cruise_min_n": float(axial.min()),
+            "axial_force_cruise_max_n": float(axial.max()),
+            "tangential_force_cruise_max_n": float(np.abs(tang).max()),
+            "tangential_force_cruise_rms_n": float(np.sqrt((tang ** 2).mean()))}
+
+
 def _band(stats: dict, phase: str, name: str) -> dict:
     """``{name}_min_n`` / ``{name}_max_n``: the band of one phase's force statistics (NaN
     when the phase never ran long enough to be measured)."""
@@ -711,6 +742,7 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     metrics.update(stats)
     metrics.update(_band(stats, "stroke", "axial_force"))
     metrics.update(_tangential_stats(rec))
+    metrics.update(_cruise_stats(rec, out.cruise_windows))
     success = failure is None and (out.seated if to_seat else out.iterations >= iterations)
     return TrialResult(seed=setup.seed, task="fasten" if to_seat else "drive", success=success,
                        failure=failure, sim_time_s=rec.time,
@@ -784,6 +816,7 @@ def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
         metrics.update(stats)
         metrics.update(_band(stats, "stroke", "axial_force"))
         metrics.update(_tangential_stats(rec))
+        metrics.update(_cruise_stats(rec, out.cruise_windows))
     metrics["seated"] = bool(out.seated)
     metrics["driving_time_s"] = rec.time - t_mounted
     success = failure is None and metrics["inserted"] and out.seated

@@ -47,6 +47,16 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
     # keeps the blade on both slot walls (measured median max 0.023 N, RMS 0.006 N)
     assert t["tangential_force_max_n"].median() < 0.05
     assert t["tangential_force_rms_n"].median() < 0.02
+    # steady torquing proper: each stroke's constant-speed part from 0.2 s after its
+    # acceleration (measured: axial median [4.995, 5.018] N, 13/20 trials inside 5 +- 0.02 N,
+    # the rest within 0.1 N at the window's first samples; tangential at most 0.012 N)
+    clo, chi = t["axial_force_cruise_min_n"], t["axial_force_cruise_max_n"]
+    print(f"steady (constant speed): axial median [{clo.median():.3f}, {chi.median():.3f}] N, "
+          f"worst [{clo.min():.3f}, {chi.max():.3f}] N; tangential max "
+          f"{t['tangential_force_cruise_max_n'].max():.3f} N")
+    assert 4.98 <= clo.median() and chi.median() <= 5.02
+    assert (clo > 4.9).all() and (chi < 5.2).all()
+    assert (t["tangential_force_cruise_max_n"] <= 0.03).all()
 
 
 def test_with_the_papers_stiff_stroke_admittance_one_wall_pushes_the_head_sideways():

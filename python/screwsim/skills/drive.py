@@ -149,6 +149,8 @@ class DriveOutcome:
     final_torque: float = 0.0         # N m, the last stroke's final axial torque
     torque_angle: list = field(default_factory=list)  # (angle rad, torque N m) samples
     events: list = field(default_factory=list)
+    # (t_a, t_b) per stroke: where its reference turned at constant speed (s, simulated)
+    cruise_windows: list = field(default_factory=list)
 
 
 def _rotz_about(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -299,6 +301,10 @@ class Driver:
         snug = C.wrench_above(5, p.snug_torque, label="snug", hold_ticks=20)
         r = self.torque_phase(angle, p.speed, label="stroke", admittance=p.stroke_admittance,
                               monitors=(near, snug, self._cam_out_monitor()))
+        ph = self.rec.phases[-1]
+        blend = min(0.1, 0.4 * abs(angle) / p.speed)  # torque_phase's
+        self.out.cruise_windows.append(
+            (ph.t_start + blend, min(ph.t_start + abs(angle) / p.speed, ph.t_end)))
         self.record_torque(r)
         self._check_cam_out(r)
         self.out.strokes += 1
