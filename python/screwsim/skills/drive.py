@@ -153,6 +153,11 @@ class DriveOutcome:
     cruise_windows: list = field(default_factory=list)
 
 
+def _blend(angle: float, speed: float) -> float:
+    """The blends (s) of a torquing turn by ``angle`` at ``speed``."""
+    return min(0.1, 0.4 * abs(angle) / speed)
+
+
 def _rotz_about(axis: np.ndarray, angle: float) -> np.ndarray:
     return _core.rotation_exp(np.asarray(axis, float) * angle)
 
@@ -226,7 +231,7 @@ class Driver:
                      admittance=p.admittance if admittance is None else admittance,
                      force_gains=p.force_gains,
                      motion=C.Motion.rotation(axis=(0, 0, 1), angle=angle, speed=speed,
-                                              blend=min(0.1, 0.4 * abs(angle) / speed)),
+                                              blend=_blend(angle, speed)),
                      screw_pitch=self.kn.screw.pitch, monitors=monitors,
                      duration=abs(angle) / speed + 0.2, label=label,
                      reset_integrals=reset_integrals)
@@ -302,9 +307,8 @@ class Driver:
         r = self.torque_phase(angle, p.speed, label="stroke", admittance=p.stroke_admittance,
                               monitors=(near, snug, self._cam_out_monitor()))
         ph = self.rec.phases[-1]
-        blend = min(0.1, 0.4 * abs(angle) / p.speed)  # torque_phase's
-        self.out.cruise_windows.append(
-            (ph.t_start + blend, min(ph.t_start + abs(angle) / p.speed, ph.t_end)))
+        self.out.cruise_windows.append((ph.t_start + _blend(angle, p.speed),
+                                        min(ph.t_start + abs(angle) / p.speed, ph.t_end)))
         self.record_torque(r)
         self._check_cam_out(r)
         self.out.strokes += 1
