@@ -68,6 +68,11 @@ class DriveParams:
             above the library's default 20: pressed on the screw, the arm's ~7 kg along the
             axis sits on the thread's ~1e6 N/m, a 60 Hz mode that kv = 20 leaves ringing
             between 0 and 95 N (measured); kv 100, ki 5 hold 5 N within ~1 % (seen signal).
+        engage_force_gains: the axial servo's gains while the blade, back in the slot,
+            turns until it bears on the walls: 2.5 times the axial damping (kv 250) settles
+            the landing's bounce (0.1-26 N at 1 kHz) before the stroke starts (steady
+            torquing inside 5 +- 0.02 N in 19 of 20 drive trials, 13 with kv 100;
+            docs/CONTROL.md).
         seat_torque: axial torque that confirms the blade is back in the slot (N m).
         snug_torque: axial torque past which the head is seated and the screw snug (N m).
         target_torque: final tightening torque (N m): 0.5 N m, a firm tightening by hand for a
@@ -98,6 +103,8 @@ class DriveParams:
         M_o=(1.0, 1.0, 10.0, 10.0, 10.0, 10.0), K_d=(8.0, 8.0, 4000.0, 4000.0, 4000.0, 4000.0),
         K_s=(15.0, 15.0, 100.0, 100.0, 100.0, 100.0)))
     force_gains: C.ForceGains = field(default_factory=lambda: C.ForceGains(ki=5.0, kv=100.0))
+    engage_force_gains: C.ForceGains = field(
+        default_factory=lambda: C.ForceGains(ki=5.0, kv=250.0))
     seat_torque: float = 1.0e-3
     snug_torque: float = 0.03
     target_torque: float = 0.5
@@ -131,8 +138,9 @@ class DriveParams:
         for name in ("admittance", "stroke_admittance"):
             if not isinstance(getattr(self, name), C.AdmittanceGains):
                 raise TypeError(f"{name} must be a screwsim.control.AdmittanceGains")
-        if not isinstance(self.force_gains, C.ForceGains):
-            raise TypeError("force_gains must be a screwsim.control.ForceGains")
+        for name in ("force_gains", "engage_force_gains"):
+            if not isinstance(getattr(self, name), C.ForceGains):
+                raise TypeError(f"{name} must be a screwsim.control.ForceGains")
 
 
 @dataclass
@@ -221,15 +229,16 @@ class Driver:
     # -- phases ---------------------------------------------------------------------------
     def torque_phase(self, angle: float, speed: float, *, label: str, monitors=(),
                      admittance: C.AdmittanceGains | None = None,
+                     force_gains: C.ForceGains | None = None,
                      reset_integrals: bool = False):
         """Turn by ``angle`` about the hole's axis (tightening: > 0 about h_z) pressing
-        ``axial_force``, the tangential axes in admittance (``admittance``, default the
-        parameters' ``admittance``)."""
+        ``axial_force``, the tangential axes in admittance (``admittance`` and
+        ``force_gains``: default the parameters' ``admittance`` and ``force_gains``)."""
         p = self.p
         modes = ("admittance", "admittance", "force", "admittance", "admittance", "position")
         ph = self._phase(modes=modes, force=(0, 0, p.axial_force, 0, 0, 0), force_ramp=0.05,
                      admittance=p.admittance if admittance is None else admittance,
-                     force_gains=p.force_gains,
+                     force_gains=p.force_gains if force_gains is None else force_gains,
                      motion=C.Motion.rotation(axis=(0, 0, 1), angle=angle, speed=speed,
                                               blend=_blend(angle, speed)),
                      screw_pitch=self.kn.screw.pitch, monitors=monitors,
@@ -425,7 +434,8 @@ class Driver:
         self._learn_return()
         # press, and turn until the blade is against the walls (the torque is felt)
         felt = C.wrench_above(5, p.seat_torque, label="torque", hold_ticks=5)
-        r = self.torque_phase(0.3, 0.2, label="engage", monitors=(felt,))
+        r = self.torque_phase(0.3, 0.2, label="engage", monitors=(felt,),
+                              force_gains=p.engage_force_gains)
         self.record_torque(r)
         if r.outcome.label != "torque":
             raise SkillAbort("lost_slot", "no torque after reinserting the blade")
