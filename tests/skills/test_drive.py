@@ -48,8 +48,8 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
     assert t["tangential_force_max_n"].median() < 0.05
     assert t["tangential_force_rms_n"].median() < 0.02
     # steady torquing proper: each stroke's constant-speed part from 0.2 s after its
-    # acceleration (measured: axial median [4.995, 5.018] N, 13/20 trials inside 5 +- 0.02 N,
-    # the rest within 0.1 N at the window's first samples; tangential at most 0.012 N)
+    # acceleration (measured: axial median [4.994, 5.015] N, 19/20 trials inside 5 +- 0.02 N,
+    # the last at 5.03 N in the window's first samples; tangential at most 0.012 N)
     clo, chi = t["axial_force_cruise_min_n"], t["axial_force_cruise_max_n"]
     print(f"steady (constant speed): axial median [{clo.median():.3f}, {chi.median():.3f}] N, "
           f"worst [{clo.min():.3f}, {chi.max():.3f}] N; tangential max "
