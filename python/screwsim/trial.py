@@ -569,11 +569,17 @@ def _tangential_stats(rec, names=("stroke",)) -> dict:
     phase's frame) in steady torquing (the same windows as :func:`_force_stats`): the largest
     magnitude and the RMS (N)."""
     parts = [-rows[:, 48:50] for _, rows in _steady(rec, names)]
-    if not parts or not sum(len(x) for x in parts):
-        return {"tangential_force_max_n": float("nan"), "tangential_force_rms_n": float("nan")}
-    x = np.concatenate(parts)
-    return {"tangential_force_max_n": float(np.abs(x).max()),
-            "tangential_force_rms_n": float(np.sqrt((x ** 2).mean()))}
+    return _tangential_summary(np.concatenate(parts) if parts else np.zeros((0, 2)),
+                               "tangential_force")
+
+
+def _tangential_summary(x: np.ndarray, name: str) -> dict:
+    """``{name}_max_n`` (largest |f| of the two tangential axes) and ``{name}_rms_n`` of the
+    (n, 2) tangential forces ``x`` (N); NaN when there are none."""
+    if not len(x):
+        return {f"{name}_max_n": float("nan"), f"{name}_rms_n": float("nan")}
+    return {f"{name}_max_n": float(np.abs(x).max()),
+            f"{name}_rms_n": float(np.sqrt((x ** 2).mean()))}
 
 
 #: Settling allowed after a stroke's acceleration before its torquing counts as steady (s).
@@ -600,11 +606,10 @@ def _cruise_stats(rec, windows, settle: float = CRUISE_SETTLE_S) -> dict:
         return {"axial_force_cruise_min_n": nan, "axial_force_cruise_max_n": nan,
                 "tangential_force_cruise_max_n": nan, "tangential_force_cruise_rms_n": nan}
     rows = np.concatenate(parts)
-    axial, tang = -rows[:, 48 + 2], -rows[:, 48:50]
+    axial = -rows[:, 48 + 2]
     return {"axial_force_cruise_min_n": float(axial.min()),
             "axial_force_cruise_max_n": float(axial.max()),
-            "tangential_force_cruise_max_n": float(np.abs(tang).max()),
-            "tangential_force_cruise_rms_n": float(np.sqrt((tang ** 2).mean()))}
+            **_tangential_summary(-rows[:, 48:50], "tangential_force_cruise")}
 
 
 def _band(stats: dict, phase: str, name: str) -> dict:

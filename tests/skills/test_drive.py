@@ -44,7 +44,7 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
     assert 4.8 < lo.median() and hi.median() < 5.2
     assert (lo > 3.0).all() and (hi < 7.5).all()
     # tangential: the paper's band is +-0.03 N; the strokes' soft admittance across the axis
-    # keeps the blade on both slot walls (measured median max 0.023 N, RMS 0.006 N)
+    # keeps the blade on both slot walls (measured median max 0.025 N, RMS 0.006 N)
     assert t["tangential_force_max_n"].median() < 0.05
     assert t["tangential_force_rms_n"].median() < 0.02
     # steady torquing proper: each stroke's constant-speed part from 0.2 s after its
