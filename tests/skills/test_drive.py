@@ -48,15 +48,29 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
     assert t["tangential_force_max_n"].median() < 0.05
     assert t["tangential_force_rms_n"].median() < 0.02
     # steady torquing proper: each stroke's constant-speed part from 0.2 s after its
-    # acceleration (measured: axial median [4.994, 5.015] N, 19/20 trials inside 5 +- 0.02 N,
-    # the last at 5.03 N in the window's first samples; tangential at most 0.012 N)
+    # acceleration (measured: 20/20 trials inside 5 +- 0.02 N, worst [4.991, 5.018] N;
+    # tangential at most 0.012 N). One trial of slack: any change to the skill moves every
+    # trial's path, and over 80 seeds 77 are inside (the others reach 5.021-5.08 N in the
+    # window's first samples, the tail of a stroke's start; docs/CONTROL.md)
     clo, chi = t["axial_force_cruise_min_n"], t["axial_force_cruise_max_n"]
+    inside = int(((clo >= 4.98) & (chi <= 5.02)).sum())
     print(f"steady (constant speed): axial median [{clo.median():.3f}, {chi.median():.3f}] N, "
-          f"worst [{clo.min():.3f}, {chi.max():.3f}] N; tangential max "
-          f"{t['tangential_force_cruise_max_n'].max():.3f} N")
-    assert 4.98 <= clo.median() and chi.median() <= 5.02
-    assert (clo > 4.9).all() and (chi < 5.2).all()
+          f"worst [{clo.min():.3f}, {chi.max():.3f}] N, {inside}/{len(t)} inside 5 +- 0.02 N; "
+          f"tangential max {t['tangential_force_cruise_max_n'].max():.3f} N")
+    assert inside >= len(t) - 1
+    assert (clo > 4.9).all() and (chi < 5.1).all()
     assert (t["tangential_force_cruise_max_n"] <= 0.03).all()
+
+
+def test_the_first_press_lands_the_blade_softly_on_the_slot_floor():
+    """Drive seed 36: pressed by the servo's own damping (kv 100) the blade fell onto the slot
+    floor at 5.3 mm/s, went through the thin floor box (18-24 N peaks elsewhere) and the trial
+    diverged at 0.16 s. The first press uses DriveParams.engage_force_gains (kv 250)."""
+    r = screwsim.run_trial(seed=36, task="drive", iterations=1)
+    assert r.success, r.failure
+    soft = screwsim.DriveParams(engage_force_gains=screwsim.control.ForceGains(ki=5.0, kv=100.0))
+    r = screwsim.run_trial(seed=36, task="drive", iterations=1, params=soft)
+    assert r.failure == "diverged"
 
 
 def test_with_the_papers_stiff_stroke_admittance_one_wall_pushes_the_head_sideways():

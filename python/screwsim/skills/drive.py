@@ -68,11 +68,16 @@ class DriveParams:
             above the library's default 20: pressed on the screw, the arm's ~7 kg along the
             axis sits on the thread's ~1e6 N/m, a 60 Hz mode that kv = 20 leaves ringing
             between 0 and 95 N (measured); kv 100, ki 5 hold 5 N within ~1 % (seen signal).
-        engage_force_gains: the axial servo's gains while the blade, back in the slot,
-            turns until it bears on the walls: 2.5 times the axial damping (kv 250) settles
-            the landing's bounce (0.1-26 N at 1 kHz) before the stroke starts (steady
-            torquing inside 5 +- 0.02 N in 19 of 20 drive trials, 13 with kv 100;
-            docs/CONTROL.md).
+        engage_force_gains: the axial servo's gains while the blade settles on the slot
+            floor: the first press and, after each return, the engaging turn until the blade
+            bears on the walls. 2.5 times the axial damping (kv 250) settles the landing's
+            bounce (0.1-26 N at 1 kHz) before the stroke starts (steady torquing inside
+            5 +- 0.02 N in 19 of 20 drive trials, 13 with kv 100), and on the first press it
+            slows the blade's fall onto the floor to 3.5 mm/s, peak 6-7 N (kv 100: 5.3 mm/s,
+            peaks of 18-24 N; in drive seed 36 the blade went through the slot floor and the
+            trial diverged; docs/CONTROL.md).
+        stroke_force_gains: the axial servo's gains during strokes (default the same as
+            ``force_gains``; kv 150 was measured too, docs/CONTROL.md).
         seat_torque: axial torque that confirms the blade is back in the slot (N m).
         snug_torque: axial torque past which the head is seated and the screw snug (N m).
         target_torque: final tightening torque (N m): 0.5 N m, a firm tightening by hand for a
@@ -105,6 +110,8 @@ class DriveParams:
     force_gains: C.ForceGains = field(default_factory=lambda: C.ForceGains(ki=5.0, kv=100.0))
     engage_force_gains: C.ForceGains = field(
         default_factory=lambda: C.ForceGains(ki=5.0, kv=250.0))
+    stroke_force_gains: C.ForceGains = field(
+        default_factory=lambda: C.ForceGains(ki=5.0, kv=100.0))
     seat_torque: float = 1.0e-3
     snug_torque: float = 0.03
     target_torque: float = 0.5
@@ -138,7 +145,7 @@ class DriveParams:
         for name in ("admittance", "stroke_admittance"):
             if not isinstance(getattr(self, name), C.AdmittanceGains):
                 raise TypeError(f"{name} must be a screwsim.control.AdmittanceGains")
-        for name in ("force_gains", "engage_force_gains"):
+        for name in ("force_gains", "engage_force_gains", "stroke_force_gains"):
             if not isinstance(getattr(self, name), C.ForceGains):
                 raise TypeError(f"{name} must be a screwsim.control.ForceGains")
 
@@ -202,7 +209,8 @@ class Driver:
         p = self.p
         self.rec.run(self._phase(modes=("position",) * 2 + ("force",) + ("position",) * 3,
                                  force=(0, 0, p.axial_force, 0, 0, 0), force_ramp=0.1,
-                                 force_gains=p.force_gains, duration=duration, label="press"),
+                                 force_gains=p.engage_force_gains, duration=duration,
+                                 label="press"),
                      control_point=self.cp)
 
     def note(self, what: str) -> None:
@@ -314,6 +322,7 @@ class Driver:
         near = _core.JointLimitMonitor(label="joint_near", margin=p.joint_margin)
         snug = C.wrench_above(5, p.snug_torque, label="snug", hold_ticks=20)
         r = self.torque_phase(angle, p.speed, label="stroke", admittance=p.stroke_admittance,
+                              force_gains=p.stroke_force_gains,
                               monitors=(near, snug, self._cam_out_monitor()))
         ph = self.rec.phases[-1]
         self.out.cruise_windows.append((ph.t_start + _blend(angle, p.speed),
@@ -336,7 +345,8 @@ class Driver:
         if lead > 1e-3:
             # the servo's integrals belong to the stroke's gains: with other gains here they
             # would drag the blade (by millimetres, along the slot, after a soft stroke)
-            fresh = p.stroke_admittance != p.admittance
+            fresh = (p.stroke_admittance != p.admittance
+                     or p.stroke_force_gains != p.force_gains)
             self.record_torque(self.torque_phase(-lead, 0.5, label="relax",
                                                  reset_integrals=fresh))
         self._slot_R = self.rec.rotation
