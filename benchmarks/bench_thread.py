@@ -5,7 +5,8 @@
 
 Reports:
   1. wrench time at the default sections for 2, 8, 32, 128 engaged threads, and per thread;
-  2. against the NumPy reference (ratio) and one bare mujoco.mj_step of the scene;
+  2. against the NumPy reference (ratio) and one bare mujoco.mj_step of the scene
+     without the thread plugin (the scene's own physics);
   3. default sections against the converged wrench (convergence study);
   4. the effective axial stiffness of the default k and the explicit-integration margin.
 Times are the best of several repeats of a C++ batch (GIL released), per wrench.
@@ -50,9 +51,7 @@ def wrench_time(model: ThreadModel, X, V, repeats: int, batch: int = 200) -> flo
     return best_time(lambda: model.wrench_batch(Xs, Vs), repeats, 1) / batch
 
 
-def bare_mj_step_time(repeats: int) -> float:
-    scene = screwsim.build_scene()
-    m, d = scene.model, scene.data
+def _step_time(m, d, repeats: int) -> float:
     mujoco.mj_forward(m, d)
     q0, v0 = d.qpos.copy(), d.qvel.copy()
 
@@ -62,6 +61,25 @@ def bare_mj_step_time(repeats: int) -> float:
             mujoco.mj_step(m, d)
 
     return best_time(run, repeats, 1) / 100
+
+
+def bare_mj_step_times(repeats: int) -> tuple[float, float]:
+    """One mj_step of ``build_scene()`` (s): (without the thread plugin, with it). Without:
+    the same spec with the screw's thread plugin removed, i.e. the scene's own physics (arm,
+    contacts, the friction plugin), which is what the thread's cost is compared with. With:
+    the default scene, whose step already includes one thread wrench (the screw centred in
+    its free play, 13 turns engaged, no contact)."""
+    scene = screwsim.build_scene()
+    spec = scene.spec
+    spec.body("screw").plugin.active = False
+    for pl in list(spec.plugins):
+        if pl.name == "thread":
+            spec.delete(pl)
+    m0 = spec.compile()
+    d0 = mujoco.MjData(m0)
+    with_thread = _step_time(scene.model, scene.data, repeats)
+    without = _step_time(m0, d0, repeats)
+    return without, with_thread
 
 
 def section_cost(repeats: int) -> None:
@@ -99,7 +117,7 @@ def against_reference_and_mujoco(repeats: int) -> None:
         "sections": m.sections,
     }
     t_ref = best_time(lambda: ref.wrench(geo, m.hole, X, V, **kw), 3, 1)
-    t_step = bare_mj_step_time(repeats)
+    t_step, t_step_thread = bare_mj_step_times(repeats)
     print(f"C++ wrench (batch, per call)   {t_cpp * 1e6:9.2f} us")
     print(f"C++ wrench (one Python call)   {t_single * 1e6:9.2f} us")
     print(
@@ -107,8 +125,12 @@ def against_reference_and_mujoco(repeats: int) -> None:
         f"faster (target >= 100x)"
     )
     print(
-        f"bare mj_step of the scene      {t_step * 1e6:9.2f} us   -> wrench / mj_step = "
+        f"bare mj_step, no thread plugin {t_step * 1e6:9.2f} us   -> wrench / mj_step = "
         f"{t_cpp / t_step:.2f} (target <= 1)"
+    )
+    print(
+        f"  (the default scene's mj_step, which includes one thread wrench: "
+        f"{t_step_thread * 1e6:.2f} us)"
     )
     for n in (8, 12, 16):
         mf = ThreadModel(geo, sections=n)

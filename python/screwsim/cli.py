@@ -602,6 +602,24 @@ def bench(*, quick: bool = False) -> dict:
         _core.step_bare(m, d, n_steps)
 
     out["mj_step_s"] = _best_time(bare, repeats) / n_steps
+    # the same scene without the thread plugin: the scene's own physics, which the thread's
+    # cost is compared with (the default scene's step already includes one thread wrench)
+    spec = build_scene().spec
+    spec.body("screw").plugin.active = False
+    for pl in list(spec.plugins):
+        if pl.name == "thread":
+            spec.delete(pl)
+    m0 = spec.compile()
+    d0 = mujoco.MjData(m0)
+
+    def bare_no_thread():
+        mujoco.mj_resetData(m0, d0)
+        d0.qpos[:7] = q
+        mujoco.mj_forward(m0, d0)
+        d0.ctrl[:7] = d0.qfrc_bias[arm_dofs]
+        _core.step_bare(m0, d0, n_steps)
+
+    out["mj_step_no_thread_s"] = _best_time(bare_no_thread, repeats) / n_steps
     out["timestep_s"] = m.opt.timestep
     out["substeps"] = cfg.substeps
 
@@ -689,6 +707,11 @@ def bench_report(r: dict) -> str:
          f"{r['thread_wrench_s'] * us:.2f} us", f"{step * us:.2f} us",
          f"{r['thread_wrench_s'] / step:.2f}"],
     ]
+    if "mj_step_no_thread_s" in r:
+        s0 = r["mj_step_no_thread_s"]
+        rows.append(["  the same wrench beside mj_step without the thread plugin",
+                     f"{r['thread_wrench_s'] * us:.2f} us", f"{s0 * us:.2f} us",
+                     f"{r['thread_wrench_s'] / s0:.2f}"])
     if "tick_s" in r:
         rows.append(["control tick (adapter read + 4-mode hybrid law)",
                      f"{r['tick_s'] * us:.2f} us", f"{r['tick_mj_step_s'] * us:.2f} us",
@@ -703,7 +726,8 @@ def bench_report(r: dict) -> str:
             f"one process on one core, best of {r['repeats']}\n"
             f"  scene: the default (paper screw premounted, thread plugin on), timestep "
             f"{dt * 1e3:g} ms, {r['substeps']} physics steps per control tick; a bare mj_step "
-            "includes the thread plugin's wrench; arm held at the trial's posture\n")
+            "includes the thread plugin's wrench (one row compares without it); arm held at "
+            "the trial's posture\n")
     return head + _table(rows, ["quantity", "value", "bare mj_step", "ratio"])
 
 
