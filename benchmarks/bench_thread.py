@@ -144,9 +144,10 @@ def against_reference_and_mujoco(repeats: int) -> None:
 def convergence(quick: bool) -> None:
     print("\n== 3. sections: error against the converged wrench (4096 sections) ==")
     print("error = |w_N - w_inf| / max(|w_inf|, floor), floor 1 N (force) and 1 N x c1 (torque);")
-    print("max over poses of each class (axially loaded; lateral contact; tilt contact)")
+    print("max over poses of each class (axially loaded; lateral contact; tilt contact);")
+    print("K = refine (1: plain sections; else contact runs with K times finer steps)")
     geo = ThreadGeometry.paper()
-    base = ThreadModel(geo, sections=4096)
+    base = ThreadModel(geo, sections=4096, refine=1)
     play = base.axial_free_play
     rng = np.random.default_rng(0)
     per_class = 10 if quick else 40
@@ -179,13 +180,14 @@ def convergence(quick: bool) -> None:
         k: base.wrench_batch(np.array([x for x, _ in v]), np.array([t for _, t in v]))
         for k, v in poses.items()
     }
-    print(
-        f"{'N':>5} "
-        + " ".join(f"{k + ' F':>10} {k + ' T':>10}" for k in poses)
-        + "   max |dF| mN  max |dT| uN m"
-    )
-    for n in (4, 8, 12, 16, 20, 24, 32, 64):
-        m = ThreadModel(geo, sections=n)
+    default = ThreadModel(geo)
+    rows = [(n, 1) for n in (4, 8, 12, 16, 20, 24, 32, 64)]
+    rows += [(n, k) for k in sorted({4, default.refine}) for n in (12, 16, 20)]
+    print(f"{'N':>5} {'K':>3} "
+          + " ".join(f"{k + ' F':>10} {k + ' T':>10}" for k in poses)
+          + "   max |dF| mN  max |dT| uN m  us/wrench")
+    for n, K in rows:
+        m = ThreadModel(geo, sections=n, refine=K)
         cols, abs_f, abs_t = [], 0.0, 0.0
         for k, v in poses.items():
             w = m.wrench_batch(np.array([x for x, _ in v]), np.array([t for _, t in v]))
@@ -196,8 +198,13 @@ def convergence(quick: bool) -> None:
             ef = df / np.maximum(np.linalg.norm(r[:, :3], axis=1), 1.0)
             et = dt / np.maximum(np.linalg.norm(r[:, 3:], axis=1), geo.major_radius)
             cols += [f"{ef.max() * 100:9.3f}%", f"{et.max() * 100:9.3f}%"]
-        mark = "  <- default" if n == ThreadModel(geo).sections else ""
-        print(f"{n:5d} " + " ".join(cols) + f"   {abs_f * 1e3:11.1f}  {abs_t * 1e6:12.1f}" + mark)
+        # cost: mean time per wrench over all the poses (each class refines differently)
+        Xs = np.array([x for v in poses.values() for x, _ in v])
+        Vs = np.array([t for v in poses.values() for _, t in v])
+        us = best_time(lambda: m.wrench_batch(Xs, Vs), 3, 1) / len(Xs) * 1e6
+        mark = "  <- default" if (n, K) == (default.sections, default.refine) else ""
+        print(f"{n:5d} {K:3d} " + " ".join(cols) + f"   {abs_f * 1e3:11.1f}  {abs_t * 1e6:12.1f}"
+              f"  {us:9.2f}" + mark)
 
 
 def stiffness_report() -> None:

@@ -130,6 +130,7 @@ py::dict Details(const ThreadWrench& w) {
   d["overlap_volume"] = w.overlap_volume;
   d["contact_radius"] = w.contact_radius;
   d["pieces"] = w.pieces;
+  d["refined_intervals"] = w.refined_intervals;
   return d;
 }
 
@@ -141,6 +142,7 @@ void bind_thread(py::module_& m) {
   defaults["friction"] = thread::kDefaultFriction;
   defaults["slip_velocity"] = thread::kDefaultSlipVelocity;
   defaults["sections"] = thread::kDefaultSections;
+  defaults["refine"] = thread::kDefaultRefine;
   defaults["hole_scale"] = thread::kDefaultHoleScale;
   m.attr("THREAD_DEFAULTS") = defaults;
 
@@ -164,13 +166,15 @@ void bind_thread(py::module_& m) {
   py::class_<BoundThreadModel>(m, "ThreadModel",
                                "The thread-interaction model (see thread/model.hpp).")
       .def(py::init([](const ThreadGeometry& screw, const ThreadGeometry& hole, double stiffness,
-                       double friction, double slip_velocity, double damping, int sections) {
+                       double friction, double slip_velocity, double damping, int sections,
+                       int refine) {
              ThreadSettings s;
              s.stiffness = stiffness;
              s.friction = friction;
              s.slip_velocity = slip_velocity;
              s.damping = damping;
              s.sections = sections;
+             s.refine = refine;
              try {
                return new BoundThreadModel(screw, hole, s);
              } catch (const std::invalid_argument& e) {
@@ -181,7 +185,8 @@ void bind_thread(py::module_& m) {
            py::arg("stiffness") = thread::kDefaultStiffness,
            py::arg("friction") = thread::kDefaultFriction,
            py::arg("slip_velocity") = thread::kDefaultSlipVelocity, py::arg("damping") = 0.0,
-           py::arg("sections") = thread::kDefaultSections)
+           py::arg("sections") = thread::kDefaultSections,
+           py::arg("refine") = thread::kDefaultRefine)
       .def_property_readonly("screw", [](const BoundThreadModel& b) { return b.model.screw(); })
       .def_property_readonly("hole", [](const BoundThreadModel& b) { return b.model.hole(); })
       .def_property_readonly("stiffness",
@@ -193,6 +198,7 @@ void bind_thread(py::module_& m) {
       .def_property_readonly("damping",
                              [](const BoundThreadModel& b) { return b.model.settings().damping; })
       .def_property_readonly("sections", [](const BoundThreadModel& b) { return b.model.sections(); })
+      .def_property_readonly("refine", [](const BoundThreadModel& b) { return b.model.refine(); })
       .def_property_readonly("axial_free_play",
                              [](const BoundThreadModel& b) { return b.model.axial_free_play(); })
       .def(

@@ -642,7 +642,7 @@ def bench(*, quick: bool = False) -> dict:
     depth = cfg.hole_depth if cfg.hole_depth is not None else cfg.screw.length + 5e-3
     model = ThreadModel(screw, screw.tapped_hole(scale=cfg.hole_scale, depth=depth),
                         stiffness=cfg.thread_stiffness, friction=cfg.thread_friction,
-                        sections=cfg.thread_sections)
+                        sections=cfg.thread_sections, refine=cfg.thread_refine)
     turns = min(cfg.screw.length, depth) / cfg.screw.pitch * 0.85
     X = model.centred_pose(turns, axial_offset=model.axial_free_play + 40e-6)
     V = np.array([0.0, 0.0, screw.lead_per_radian, 0.0, 0.0, 1.0])

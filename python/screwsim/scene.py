@@ -129,6 +129,8 @@ class SceneConfig:
         thread_stiffness: the thread model's k (N/m^3), see docs/THREAD_MODEL.md.
         thread_friction: Coulomb friction of the flanks (lubricated steel: 0.15).
         thread_sections: sections N of the thread model.
+        thread_refine: the thread model's refinement K (``ThreadModel(refine=...)``; 1: plain
+            sections).
         hole_scale: hole radii / screw radii (paper: 1.07).
         hole_depth: threaded depth of the hole (m); default: the screw length + 5 mm.
         screw_damping: viscous damping of the screw's translations relative to the substrate
@@ -153,6 +155,7 @@ class SceneConfig:
     thread_stiffness: float = 1.0e10
     thread_friction: float = 0.15
     thread_sections: int = 20
+    thread_refine: int = 1
     hole_scale: float = 1.07
     hole_depth: float | None = None
     screw_damping: float = 200.0
@@ -183,6 +186,7 @@ class SceneConfig:
         v.positive("thread_stiffness", self.thread_stiffness)
         v.real("thread_friction", self.thread_friction, low=0.0, high=2.0)
         v.integer("thread_sections", self.thread_sections, low=4, high=4096)
+        v.integer("thread_refine", self.thread_refine, low=1, high=64)
         v.real("hole_scale", self.hole_scale, low=1.0, low_open=True, high=1.2)
         if self.hole_depth is not None:
             v.real("hole_depth", self.hole_depth, low=self.screw.length)
@@ -351,7 +355,7 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         "hole_minor_radius": repr(hole * sc.minor_radius),
         "hole_depth": repr(_hole_depth(cfg)), "stiffness": repr(cfg.thread_stiffness),
         "friction": repr(cfg.thread_friction), "sections": str(cfg.thread_sections),
-        "hole_site": "hole",
+        "refine": str(cfg.thread_refine), "hole_site": "hole",
     }
     screw.plugin.name = "thread"
     screw.plugin.active = True

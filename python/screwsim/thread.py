@@ -43,7 +43,10 @@ DEFAULT_FRICTION: float = float(_DEFAULTS["friction"])
 DEFAULT_SLIP_VELOCITY: float = float(_DEFAULTS["slip_velocity"])
 """Sliding speed (m/s) below which friction is regularized (viscous)."""
 DEFAULT_SECTIONS: int = int(_DEFAULTS["sections"])
-"""Sections over [0, 2 pi): within 1 % of the converged wrench (THREAD_MODEL.md)."""
+"""Sections over [0, 2 pi) (THREAD_MODEL.md, "Integration over phi")."""
+DEFAULT_REFINE: int = int(_DEFAULTS["refine"])
+"""Steps per refined interval: with the default sections, within 1 % of the converged wrench
+(THREAD_MODEL.md, "Integration over phi")."""
 DEFAULT_HOLE_SCALE: float = float(_DEFAULTS["hole_scale"])
 """Hole radii / screw radii (the paper's 1.07)."""
 
@@ -207,6 +210,7 @@ class ThreadWrench:
         contact_radius: normal-force-weighted mean distance of the contact from the screw
             axis (m); 0 without contact.
         pieces: number of force elements.
+        refined_intervals: intervals between sections integrated with ``refine`` finer steps.
     """
 
     wrench: np.ndarray
@@ -217,6 +221,7 @@ class ThreadWrench:
     overlap_volume: float
     contact_radius: float
     pieces: int
+    refined_intervals: int = 0
 
 
 @dataclass(frozen=True)
@@ -251,6 +256,10 @@ class ThreadModel:
         stiffness: k (N/m^3): normal force per unit penetration volume, > 0.
         friction: Coulomb coefficient mu of the flanks, in [0, 10].
         sections: number N of sections over [0, 2 pi), in [1, 100000].
+        refine: K, in [1, 64]: where a flank's contact starts or ends between two sections
+            (or may touch between them), its whole contact run is integrated with K times
+            finer steps; 1: the plain trapezoidal rule on N sections. A thread loaded all
+            round (the screw driven or clamped) needs no refinement and costs N sections.
         hole_depth: threaded depth of the hole (m); default ``hole.length`` if a hole is
             given, else the screw's length.
         slip_velocity: sliding speed (m/s) below which friction is regularized: the friction
@@ -267,6 +276,7 @@ class ThreadModel:
         stiffness: float = DEFAULT_STIFFNESS,
         friction: float = DEFAULT_FRICTION,
         sections: int = DEFAULT_SECTIONS,
+        refine: int = DEFAULT_REFINE,
         hole_depth: float | None = None,
         slip_velocity: float = DEFAULT_SLIP_VELOCITY,
         damping: float = 0.0,
@@ -295,6 +305,7 @@ class ThreadModel:
             slip_velocity=v.positive("slip_velocity", slip_velocity),
             damping=v.real("damping", damping, low=0.0),
             sections=v.integer("sections", sections, low=1, high=100000),
+            refine=v.integer("refine", refine, low=1, high=64),
         )
 
     # -- parameters ---------------------------------------------------------------------
@@ -339,6 +350,11 @@ class ThreadModel:
         return self._impl.sections
 
     @property
+    def refine(self) -> int:
+        """K, steps per refined interval (1: plain sections)."""
+        return self._impl.refine
+
+    @property
     def axial_free_play(self) -> float:
         """Half-width (m) of the axial band around the centred pose with no contact."""
         return self._impl.axial_free_play
@@ -347,7 +363,8 @@ class ThreadModel:
         return (
             f"ThreadModel(screw={self._screw!r}, hole={self._hole!r}, "
             f"stiffness={self.stiffness!r}, friction={self.friction!r}, "
-            f"sections={self.sections!r}, slip_velocity={self.slip_velocity!r}, "
+            f"sections={self.sections!r}, refine={self.refine!r}, "
+            f"slip_velocity={self.slip_velocity!r}, "
             f"damping={self.damping!r})"
         )
 

@@ -130,3 +130,35 @@ def test_thread_plugin_state_reports_the_wrench_and_the_friction_capacity():
     assert st[8] == pytest.approx(scene.config.thread_friction * st[6] * st[7], rel=1e-12)
     dof = m.joint("screw_free").dofadr[0]
     assert m.dof_frictionloss[dof + 5] == pytest.approx(st[8], rel=1e-9)
+
+
+@pytest.mark.parametrize("refine", [1, 4])
+def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refine):
+    """The plugin's wrench (state[0:6], in {h}) is ThreadModel's with the scene's sections and
+    refinement (SceneConfig.thread_refine), here for a screw tilted onto its flanks, where the
+    refinement acts."""
+    scene = screwsim.build_scene(thread_refine=refine)
+    m, d = scene.model, scene.data
+    cfg = scene.config
+    adr = m.joint("screw_free").qposadr[0]
+    q = d.qpos[adr + 3:adr + 7].copy()
+    tilt = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(tilt, np.array([1.0, 0.0, 0.0]), 0.025)
+    mujoco.mju_mulQuat(d.qpos[adr + 3:adr + 7], q, tilt)
+    mujoco.mj_forward(m, d)
+    inst = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "thread")
+    st = d.plugin_state[m.plugin_stateadr[inst]:m.plugin_stateadr[inst] + 6]
+    R_wh, p_wh = d.site("hole").xmat.reshape(3, 3), d.site("hole").xpos
+    b = m.body("screw").id
+    X = np.eye(4)
+    X[:3, :3] = R_wh.T @ d.xmat[b].reshape(3, 3)
+    X[:3, 3] = R_wh.T @ (d.xpos[b] - p_wh)
+    geo = screwsim.ThreadGeometry.from_spec(cfg.screw)
+    depth = cfg.hole_depth if cfg.hole_depth is not None else cfg.screw.length + 5e-3
+    model = screwsim.ThreadModel(geo, geo.tapped_hole(scale=cfg.hole_scale, depth=depth),
+                                 stiffness=cfg.thread_stiffness, friction=0.0,
+                                 sections=cfg.thread_sections, refine=refine)
+    det = model.wrench_details(X)
+    assert np.linalg.norm(det.wrench[:3]) > 1.0  # in contact
+    assert (det.refined_intervals > 0) == (refine > 1)
+    np.testing.assert_allclose(st, det.wrench, rtol=1e-9, atol=1e-9 * np.abs(det.wrench).max())

@@ -26,6 +26,8 @@ def raises(exc, message):
         ({"friction": math.nan}, "friction must be a finite number in [0.0, 10.0], got nan"),
         ({"sections": 0}, "sections must be an integer in [1, 100000], got 0"),
         ({"sections": 100001}, "sections must be an integer in [1, 100000], got 100001"),
+        ({"refine": 0}, "refine must be an integer in [1, 64], got 0"),
+        ({"refine": 65}, "refine must be an integer in [1, 64], got 65"),
         ({"hole_depth": -1.0}, "hole_depth must be a finite number in (0.0, inf], got -1.0"),
         ({"slip_velocity": 0.0}, "slip_velocity must be a finite number in (0.0, inf], got 0.0"),
         ({"damping": -1.0}, "damping must be a finite number in [0.0, inf], got -1.0"),
@@ -39,6 +41,8 @@ def test_bad_settings_raise_naming_the_parameter(kwargs, message):
 def test_sections_must_be_an_integer():
     with raises(TypeError, "sections must be an integer, got float"):
         ThreadModel(ThreadGeometry.paper(), sections=20.0)
+    with raises(TypeError, "refine must be an integer, got float"):
+        ThreadModel(ThreadGeometry.paper(), refine=4.0)
 
 
 @pytest.mark.parametrize(
@@ -79,6 +83,8 @@ def test_the_native_core_validates_too():
     g = _core.ThreadGeometry(pitch=1e-3, major_radius=5e-3, minor_radius=3.8e-3, length=0.02)
     with raises(ValueError, "sections must be an integer in [1, 100000], got 0"):
         _core.ThreadModel(screw=g, hole=h, sections=0)
+    with raises(ValueError, "refine must be an integer in [1, 64], got 0"):
+        _core.ThreadModel(screw=g, hole=h, refine=0)
     with raises(ValueError, "friction must be a finite number in [0, 10], got -1"):
         _core.ThreadModel(screw=g, hole=h, friction=-1.0)
 

@@ -25,11 +25,14 @@ def _loaded_pose(model, turns, push):
 # -- the reference ------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("damping", [0.0, 30.0])
-def test_wrench_equals_the_numpy_reference(damping):
-    model = ThreadModel(PAPER, friction=0.2, damping=damping)
+@pytest.mark.parametrize("damping, refine", [(0.0, 1), (30.0, 1), (0.0, None), (30.0, None)])
+def test_wrench_equals_the_numpy_reference(damping, refine):
+    """Plain sections (refine 1) and the default refinement, whose flagged intervals and
+    flanks the reference chooses by its own rules (reference.thread_numpy.refined_intervals)."""
+    kw = {} if refine is None else {"refine": refine}
+    model = ThreadModel(PAPER, friction=0.2, damping=damping, **kw)
     rng = np.random.default_rng(2024)
-    compared = 0
+    compared = refined = 0
     for _ in range(40):
         X = random_pose(model, rng, max_offset=3e-4, max_tilt=0.02, turns=(1, 15))
         V = random_twist(rng)
@@ -44,6 +47,7 @@ def test_wrench_equals_the_numpy_reference(damping):
             slip_velocity=model.slip_velocity,
             sections=model.sections,
             damping=model.damping,
+            refine=model.refine,
         )
         f_scale = max(np.linalg.norm(w_ref[:3]), 1e-30)
         t_scale = max(np.linalg.norm(w_ref[3:]), 1e-30)
@@ -57,7 +61,10 @@ def test_wrench_equals_the_numpy_reference(damping):
             det["friction_sum"], 1e-30
         )
         compared += f_scale > 1e-3
+        refined += d.refined_intervals > 0
     assert compared > 20
+    if model.refine > 1:
+        assert refined >= 5  # the poses exercise the refinement
 
 
 def test_batch_equals_single_calls_bit_for_bit(model):
@@ -315,25 +322,70 @@ def test_turning_torque_follows_the_power_screw_relation(mu, tensioned, omega):
 # -- discretization -------------------------------------------------------------------------
 
 
-def test_default_sections_are_within_one_percent_of_the_converged_wrench():
-    rng = np.random.default_rng(77)
-    m, fine = ThreadModel(PAPER), ThreadModel(PAPER, sections=2000)
+def _discretization_poses(m, rng, per_class):
+    """Poses of the convergence study (benchmarks/bench_thread.py section 3): axially loaded
+    (2-60 um past the free play, up to ~30 um off the axis), at the onset of lateral contact
+    (0.26-0.32 mm off the axis) and at the onset of tilt contact (0.018-0.03 rad about the
+    middle of the engagement), each with some force (> 0.05 N) and a screw-motion twist."""
     play = m.axial_free_play
-    poses = []
-    for _ in range(3):
-        poses.append(
-            _loaded_pose(m, rng.uniform(8, 15), rng.choice([-1, 1]) * rng.uniform(5e-6, 60e-6))
-        )
-        X = m.centred_pose(rng.uniform(8, 15), axial_offset=rng.uniform(-play, play))
-        d = rng.normal(size=2)
-        X[:2, 3] += rng.uniform(0.28e-3, 0.31e-3) * d / np.linalg.norm(d)
-        poses.append(X)
-    for X in poses:
+    fine = ThreadModel(PAPER, sections=2000, refine=1)
+    poses = {"axial": [], "lateral": [], "tilt": []}
+    while min(len(v) for v in poses.values()) < per_class:
+        turns = rng.uniform(8, 15.3)
+        kind = min(poses, key=lambda k: len(poses[k]))
+        if kind == "axial":
+            X = _loaded_pose(m, turns, rng.choice([-1, 1]) * rng.uniform(2e-6, 60e-6))
+            X[:2, 3] += rng.normal(size=2) * 30e-6
+        else:
+            X = m.centred_pose(turns, axial_offset=rng.uniform(-play, play))
+            if kind == "lateral":
+                d = rng.normal(size=2)
+                X[:2, 3] += d / np.linalg.norm(d) * rng.uniform(0.26e-3, 0.32e-3)
+            else:
+                a = rng.uniform(0, 2 * math.pi)
+                X = tilted(X, [math.cos(a), math.sin(a), 0.0], rng.uniform(0.018, 0.03),
+                           [0.0, 0.0, 0.5 * turns * PAPER.pitch])
         V = screw_motion_twist(PAPER, rng.uniform(-2, 2))
-        w, w_inf = m.wrench(X, V), fine.wrench(X, V)
-        f_floor, t_floor = 1.0, 1.0 * PAPER.major_radius  # 1 N and 1 N at the crest radius
-        assert np.linalg.norm(w[:3] - w_inf[:3]) < 0.01 * max(np.linalg.norm(w_inf[:3]), f_floor)
-        assert np.linalg.norm(w[3:] - w_inf[3:]) < 0.01 * max(np.linalg.norm(w_inf[3:]), t_floor)
+        w_inf = fine.wrench(X, V)
+        if np.linalg.norm(w_inf[:3]) > 0.05:
+            poses[kind].append((X, V, w_inf))
+    return poses
+
+
+def _discretization_error(model, X, V, w_inf):
+    """|w - w_inf| relative to max(|w_inf|, 1 N) (force) and max(|tau_inf|, 1 N x c1)."""
+    w = model.wrench(X, V)
+    ef = np.linalg.norm(w[:3] - w_inf[:3]) / max(np.linalg.norm(w_inf[:3]), 1.0)
+    et = np.linalg.norm(w[3:] - w_inf[3:]) / max(np.linalg.norm(w_inf[3:]), PAPER.major_radius)
+    return max(ef, et)
+
+
+def test_default_sections_are_within_one_percent_of_the_converged_wrench():
+    """Default sections and refinement against 2000 plain sections, in every class; the plain
+    20 sections miss 1 % at the onsets of lateral and tilt contact (the contact arcs are
+    narrower than the sections' spacing), which the refinement is for."""
+    m, plain = ThreadModel(PAPER), ThreadModel(PAPER, refine=1)
+    poses = _discretization_poses(m, np.random.default_rng(77), per_class=15)
+    worst = {k: max(_discretization_error(m, *p) for p in v) for k, v in poses.items()}
+    worst_plain = {k: max(_discretization_error(plain, *p) for p in v) for k, v in poses.items()}
+    print(f"\nworst error, default: {worst}; plain {plain.sections} sections: {worst_plain}")
+    assert max(worst.values()) < 0.01
+    assert max(worst_plain["lateral"], worst_plain["tilt"]) > 0.01
+    assert worst_plain["axial"] < 0.01  # loaded all round: no refinement needed
+
+
+def test_refine_one_is_the_plain_trapezoidal_rule():
+    """refine=1 integrates N plain sections; with refine K, a pose whose contact runs are all
+    refined equals N K plain sections (16 x 4 = 64)."""
+    rng = np.random.default_rng(5)
+    poses = _discretization_poses(ThreadModel(PAPER), rng, per_class=3)
+    for X, V, _ in poses["lateral"]:
+        a = ThreadModel(PAPER, sections=16, refine=4).wrench_details(X, V)
+        b = ThreadModel(PAPER, sections=64, refine=1).wrench(X, V)
+        if a.refined_intervals:
+            np.testing.assert_allclose(a.wrench, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    X, V, _ = poses["axial"][0]
+    assert ThreadModel(PAPER, refine=1).wrench_details(X, V).refined_intervals == 0
 
 
 def test_wrench_varies_smoothly_along_a_screwing_path(model):

@@ -28,7 +28,8 @@ using thread::ThreadWrench;
 
 const char* kAttributes[] = {"pitch",      "major_radius", "minor_radius", "length",
                              "hole_major_radius", "hole_minor_radius", "hole_depth",
-                             "stiffness",  "friction",     "sections",     "hole_site"};
+                             "stiffness",  "friction",     "sections",     "hole_site",
+                             "refine"};
 
 class ThreadPlugin {
  public:
@@ -126,6 +127,12 @@ int thread_init(const mjModel* m, mjData* d, int instance) {
     settings.stiffness = number(m, instance, "stiffness");
     settings.friction = 0.0;  // normal forces here; friction via the frictionloss constraint
     settings.sections = static_cast<int>(number(m, instance, "sections"));
+    {  // optional: the library's default when absent
+      const char* r = mj_getPluginConfig(m, instance, "refine");
+      settings.refine = (r == nullptr || r[0] == '\0')
+                            ? thread::kDefaultRefine
+                            : static_cast<int>(number(m, instance, "refine"));
+    }
     const double mu = number(m, instance, "friction");
     if (!(mu >= 0.0)) throw std::invalid_argument("friction must be >= 0");
     d->plugin_data[instance] = reinterpret_cast<uintptr_t>(

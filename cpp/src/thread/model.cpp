@@ -29,51 +29,205 @@ inline double HolePhase(const ThreadGeometry& hole, double phi) {
 // by fuzzing). Such a region would carry less than k * 1e-250 m^3 of force.
 constexpr double kMinPieceArea = 1e-250;
 
+// Index offset of hole flank labels in ThreadData's per-section arrays (labels start at -2;
+// the refinement looks up to 3 labels further down).
+constexpr int kLabelOffset = 8;
+
+// The refinement is dropped when the elements on flagged flanks carry less than this share of
+// the base sections' overlap volume (screwsim.reference.thread_numpy.REFINE_SHARE).
+constexpr double kRefineShare = 0.1;
+
 // Turns each penetration region into one force element (paper III-A): its centroid q in {s}
 // coordinates (stored as area (q - o), o = -R^T p_HoSo being the same for every section), its
 // area, k * volume, and the flank slope of the screw segment under the centroid. The elements
 // of many sections are batched, then evaluated by AddPieceForces.
+//
+// Modes: plain (refine = 1): weight dphi, normal = k dphi mr. Base (a base section when
+// refining): the element's weight waits for the refinement, normal = mr, and the hole flank
+// label under its centroid, the section, the flank's contact and every strip's penetration
+// (Gap) are recorded. Sub (a refining sub-section): only elements on the interval's refined
+// flanks are kept, normal = k (dphi / K) mr.
 struct PieceCollector {
+  enum Mode { kPlain, kBase, kSub };
+  Mode mode = kPlain;
   const SectionFrame* frame = nullptr;
   const double* slope = nullptr;  // screw flank slope per segment
   const double* seg_z = nullptr;  // screw vertex z (the segments' ends)
-  double k_dphi = 0.0;
-  // per element: area (q - o) (in {s}), area, k * volume, flank slope
+  double scale = 0.0;             // normal = scale * mr (plain, sub); volume += mr * weight
+  double weight = 0.0;            // plain, sub: the elements' weight in phi
+  // per element: area (q - o) (in {s}), area, k * volume (or mr), flank slope
   double *qx = nullptr, *qy = nullptr, *qz = nullptr, *areas = nullptr, *normal = nullptr,
          *g = nullptr;
-  double* s[12] = {};  // scratch arrays for AddPieceForces
+  int *label = nullptr, *section = nullptr;  // base mode
   int n = 0;
-  double volume = 0.0;  // sum of mr (times dphi later)
+  double volume = 0.0;  // sum of mr * weight (plain, sub)
+  // labelling (base, sub): flank m is z in [lam + m half, lam + (m + 1) half]
+  double lam = 0.0, half = 0.0;
+  long hole_first = 0;  // label of the hole profile's segment 0
+  int labels = 0, section_index = 0;
+  double* gap_row = nullptr;              // base: per label, the largest penetration
+  unsigned char* contact_row = nullptr;   // base: per label, an element there
+  const unsigned char* keep_row = nullptr;  // sub: per label, refined in this interval
   // the region being accumulated
-  int first_seg = -1, last_seg = -1;
+  int first_seg = -1, last_seg = -1, first_hole = 0, last_hole = 0;
+  int used_lo = 1 << 30, used_hi = -1;  // base: the labels with a gap or a contact
+  const double* hole_z = nullptr;  // the hole profile's vertex z
   double area = 0.0, mz = 0.0, mr = 0.0;
 
-  void Strip(int i, double za, double zb, double rsa, double rsb, double rha, double rhb) {
-    if (first_seg < 0) first_seg = i;
+  [[gnu::always_inline]] void Strip(int i, int jh, double za, double zb, double rsa,
+                                    double rsb, double rha, double rhb) {
+    if (first_seg < 0) {
+      first_seg = i;
+      first_hole = jh;
+    }
     last_seg = i;
+    last_hole = jh;
     StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr);
+  }
+
+  [[gnu::always_inline]] void Gap(int j, double da, double db) {
+    if (gap_row == nullptr) return;
+    const long m = hole_first + j + kLabelOffset;
+    if (m < 0 || m >= labels) return;
+    gap_row[m] = std::max(gap_row[m], std::max(da, db));
+    used_lo = std::min(used_lo, static_cast<int>(m));
+    used_hi = std::max(used_hi, static_cast<int>(m));
   }
 
   void EndRegion() {
     if (area > kMinPieceArea && mr > 0.0) {
-      // the segment under the centroid: z_c = mz / area <= seg_z[seg + 1]
-      int seg = first_seg;
-      while (seg < last_seg && seg_z[seg + 1] * area < mz) ++seg;
-      // area * (q - o) = mr b + mz c; the division waits for the vectorized pass
-      const Vector3 aq = mr * frame->b + mz * frame->c;
-      qx[n] = aq.x();
-      qy[n] = aq.y();
-      qz[n] = aq.z();
-      areas[n] = area;
-      normal[n] = k_dphi * mr;  // k * volume
-      g[n] = slope[seg];
-      volume += mr;
-      ++n;
+      long m = -1;
+      bool keep = true;
+      if (mode != kPlain) {
+        // the hole segment under the centroid z_c = mz / area (segment k is flank
+        // hole_first + k: floor((z_c - lam) / half) inside the hole's depth)
+        int jh = first_hole;
+        while (jh < last_hole && hole_z[jh + 1] * area < mz) ++jh;
+        m = hole_first + jh + kLabelOffset;
+        const bool inside = m >= 0 && m < labels;
+        if (mode == kSub) keep = inside && keep_row[m];
+        if (mode == kBase && inside) {
+          contact_row[m] = 1;
+          used_lo = std::min(used_lo, static_cast<int>(m));
+          used_hi = std::max(used_hi, static_cast<int>(m));
+        }
+      }
+      if (keep) {
+        // the segment under the centroid: z_c = mz / area <= seg_z[seg + 1]
+        int seg = first_seg;
+        while (seg < last_seg && seg_z[seg + 1] * area < mz) ++seg;
+        // area * (q - o) = mr b + mz c; the division waits for the vectorized pass
+        const Vector3 aq = mr * frame->b + mz * frame->c;
+        qx[n] = aq.x();
+        qy[n] = aq.y();
+        qz[n] = aq.z();
+        areas[n] = area;
+        g[n] = slope[seg];
+        if (mode == kBase) {
+          normal[n] = mr;
+          label[n] = static_cast<int>(m);
+          section[n] = section_index;
+        } else {
+          normal[n] = scale * mr;  // k * volume
+          volume += mr * weight;
+        }
+        ++n;
+      }
     }
     first_seg = -1;
     area = mz = mr = 0.0;
   }
 };
+
+// Which hole flanks each interval [phi_j, phi_j+1] integrates finely (flag[j * M + m]), from
+// the base sections' gaps and contacts: the C++ twin of
+// screwsim.reference.thread_numpy.refined_intervals (its docstring says why).
+// Also writes each interval's flagged label range [lo[j], hi[j]] (hi < lo: none). Labels
+// outside [m_lo, m_hi] have neither a gap nor a contact in any section. touch: N M bytes of
+// scratch.
+[[gnu::noinline]] void RefinedIntervals(int N, int M, int m_lo, int m_hi, const double* gap,
+                                        const unsigned char* contact, unsigned char* flag,
+                                        int* lo, int* hi, unsigned char* touch) {
+  std::fill(flag, flag + static_cast<size_t>(N) * M, 0);
+  std::fill(lo, lo + N, M);
+  std::fill(hi, hi + N, -1);
+  if (m_hi < m_lo) return;
+  const double ninf = -std::numeric_limits<double>::infinity();
+  auto row = [M](int j) { return static_cast<size_t>(j) * M; };
+  // touching: m - 1, m or m + 1 in contact
+  for (int j = 0; j < N; ++j) {
+    const unsigned char* c = contact + row(j);
+    unsigned char* t = touch + row(j);
+    for (int m = 0; m < M; ++m) {
+      t[m] = c[m] | (m > 0 ? c[m - 1] : 0) | (m + 1 < M ? c[m + 1] : 0);
+    }
+  }
+  // label m of a section in [0, N), seen at the unwrapped section i: m + 2 floor(i / N)
+  auto at = [N](int m, int i, int* jj) {  // i is within a turn or two of [0, N)
+    int w = 0;
+    while (i < 0) i += N, --w;
+    while (i >= N) i -= N, ++w;
+    *jj = i;
+    return m + 2 * w;
+  };
+  auto touching = [&](int m, int i) {
+    int jj;
+    const int mm = at(m, i, &jj);
+    return mm >= 0 && mm < M && touch[row(jj) + mm] != 0;
+  };
+  auto set_flag = [&](int i, int m) {
+    int jj;
+    const int mm = at(m, i, &jj);
+    unsigned char* f = flag + row(jj);
+    for (int x = std::max(mm - 1, 0); x <= std::min(mm + 1, M - 1); ++x) {
+      f[x] = 1;
+      lo[jj] = std::min(lo[jj], x);
+      hi[jj] = std::max(hi[jj], x);
+    }
+  };
+  for (int j = 0; j < N; ++j) {
+    // the rows of sections j - 1 .. j + 2 and their label shifts relative to section j
+    const int jr = (j + 1) % N, sr = j == N - 1 ? 2 : 0;
+    const int jp = j == 0 ? N - 1 : j - 1, sp = j == 0 ? -2 : 0;
+    const int jn = (j + 2) % N, sn = j + 2 >= N ? 2 : 0;
+    const unsigned char* cl = contact + row(j);
+    const unsigned char* cr = contact + row(jr);
+    const double* gl_row = gap + row(j);
+    const double* gr_row = gap + row(jr);
+    const double* gp_row = gap + row(jp);
+    const double* gn_row = gap + row(jn);
+    for (int m = std::max(0, m_lo - 2); m <= std::min(M - 1, m_hi + 2); ++m) {
+      const int mr = m + sr;
+      const bool a = cl[m] != 0, b = mr < M && cr[mr] != 0;
+      if (a == b) {
+        if (a) continue;
+        // clear at both ends: a contact narrower than the spacing? (the gap extrapolated
+        // from the neighbouring sections reaches zero)
+        const double gl = gl_row[m], gr = mr < M ? gr_row[mr] : ninf;
+        if (!(gl > ninf && gr > ninf)) continue;
+        double slope = std::abs(gr - gl);
+        const int mp = m + sp, mn = m + sn;
+        const double gp = (mp >= 0 && mp < M) ? gp_row[mp] : ninf;
+        const double gn = (mn >= 0 && mn < M) ? gn_row[mn] : ninf;
+        if (gp > ninf) slope = std::max(slope, std::abs(gl - gp));
+        if (gn > ninf) slope = std::max(slope, std::abs(gn - gr));
+        if (!(std::max(gl, gr) + slope > 0.0)) continue;
+        if (touching(m, j) || touching(m, j + 1)) continue;
+        set_flag(j, m);
+        continue;
+      }
+      // the contact starts or ends here: refine its whole run, unless it goes all round
+      const int step = b ? 1 : -1, i0 = b ? j + 1 : j;
+      int run = 0;
+      while (run < N && touching(m, i0 + step * run)) ++run;
+      if (run == N) continue;
+      for (int k = -1; k <= run; ++k) {
+        const int i = i0 + step * k;
+        set_flag(step == 1 ? i : i - 1, m);
+      }
+    }
+  }
+}
 
 // Sums of the forces of a batch of pieces, in {s} coordinates.
 struct ForceSums {
@@ -93,20 +247,29 @@ struct ForceParams {
 // Forces of the batched pieces [0, n) (model.hpp) as array expressions over the collector's
 // buffers: Eigen evaluates them in SIMD packets, so the square roots and divisions of several
 // pieces proceed at once. Everything in {s} coordinates.
-void AddPieceForces(const PieceCollector& c, const ForceParams& fp, ForceSums* sums) {
+// A batch of elements: n of them from these arrays, and 12 scratch arrays of at least n.
+struct PieceBatch {
+  const double *qx, *qy, *qz, *areas, *g;
+  double* normal;
+  double* const* s;
+  int n;
+};
+
+void AddPieceForces(const PieceBatch& c, const ForceParams& fp, ForceSums* sums) {
   using Eigen::ArrayXd;
   using Map = Eigen::Map<ArrayXd>;
+  using CMap = Eigen::Map<const ArrayXd>;
   const int n = c.n;
   if (n == 0) return;
   const double kappa = fp.kappa;
-  const Map g(c.g, n);
+  const CMap g(c.g, n);
   Map N(c.normal, n);
   Map r(c.s[0], n), inv(c.s[1], n), nx(c.s[2], n), ny(c.s[3], n), nz(c.s[4], n);
   Map x(c.s[9], n), y(c.s[10], n), z(c.s[11], n);
-  inv = Map(c.areas, n).inverse();
-  x = Map(c.qx, n) * inv + fp.o.x();
-  y = Map(c.qy, n) * inv + fp.o.y();
-  z = Map(c.qz, n) * inv + fp.o.z();
+  inv = CMap(c.areas, n).inverse();
+  x = CMap(c.qx, n) * inv + fp.o.x();
+  y = CMap(c.qy, n) * inv + fp.o.y();
+  z = CMap(c.qz, n) * inv + fp.o.z();
   // n ~ e_r + g (kappa / r) e_theta - g e_u; times r^2:
   //   n ~ (r x - g kappa y, r y + g kappa x, -g r^2),  |.|^2 = r^2 (r^2 (1 + g^2) + g^2 kappa^2)
   r = (x.square() + y.square()).max(1e-300).sqrt();
@@ -157,7 +320,7 @@ struct RegionRecorder {
   std::vector<double> top_r, top_z, bot_r, bot_z;
   double area = 0.0, mz = 0.0, mr = 0.0;
 
-  void Strip(int, double za, double zb, double rsa, double rsb, double rha, double rhb) {
+  void Strip(int, int, double za, double zb, double rsa, double rsb, double rha, double rhb) {
     if (top_r.empty()) {
       top_r.push_back(rsa);
       top_z.push_back(za);
@@ -170,6 +333,8 @@ struct RegionRecorder {
     bot_z.push_back(zb);
     StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr);
   }
+
+  void Gap(int, double, double) {}
 
   void EndRegion() {
     if (top_r.empty()) return;
@@ -240,6 +405,10 @@ ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole
     throw std::invalid_argument("sections must be an integer in [1, 100000], got " +
                                 std::to_string(settings.sections));
   }
+  if (settings.refine < 1 || settings.refine > 64) {
+    throw std::invalid_argument("refine must be an integer in [1, 64], got " +
+                                std::to_string(settings.refine));
+  }
   cos_phi_.resize(settings.sections);
   sin_phi_.resize(settings.sections);
   for (int j = 0; j < settings.sections; ++j) {
@@ -274,6 +443,23 @@ ThreadData::ThreadData(const ThreadModel& model) {
     v->resize(piece_capacity);
   }
   piece_scratch.resize(12 * piece_capacity);
+  if (model.refine() > 1) {
+    const int N = model.sections();
+    base_capacity = N * (ns + nh);
+    for (auto* v : {&base_qx, &base_qy, &base_qz, &base_area, &base_mr, &base_slope}) {
+      v->resize(base_capacity);
+    }
+    base_label.resize(base_capacity);
+    base_section.resize(base_capacity);
+    labels = 2 * static_cast<int>(std::ceil(model.hole().length / model.hole().pitch)) +
+             2 * kLabelOffset + 4;
+    gap.resize(static_cast<size_t>(N) * labels);
+    contact.resize(static_cast<size_t>(N) * labels);
+    flag.resize(static_cast<size_t>(N) * labels);
+    touch.resize(static_cast<size_t>(N) * labels);
+    flag_lo.resize(N);
+    flag_hi.resize(N);
+  }
 }
 
 void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
@@ -283,7 +469,10 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   const ThreadSettings& set = model.settings();
   const Matrix3& R = X_hs.linear();
   const int N = model.sections();
+  const int K = model.refine();
   const double dphi = kTwoPi / N;
+  const bool refining = K > 1;
+  out->refined_intervals = 0;
 
   ForceParams fp;
   fp.kappa = screw.lead_per_radian();
@@ -296,18 +485,47 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   fp.moving = (fp.mu > 0.0 || fp.damping > 0.0) &&
               (fp.v_s.squaredNorm() > 0.0 || fp.w_s.squaredNorm() > 0.0);
 
+  double* scratch[12];
+  for (int k = 0; k < 12; ++k) scratch[k] = data->piece_scratch.data() + k * data->piece_capacity;
+  ForceSums sums;
+  // the batch buffers (plain elements, and the sub-sections' when refining)
   PieceCollector pc;
+  auto use_batch = [&](PieceCollector* c) {
+    c->qx = data->piece_qx.data();
+    c->qy = data->piece_qy.data();
+    c->qz = data->piece_qz.data();
+    c->areas = data->piece_area.data();
+    c->normal = data->piece_normal.data();
+    c->g = data->piece_slope.data();
+  };
+  auto flush = [&](PieceCollector* c) {
+    AddPieceForces(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, scratch, c->n},
+                   fp, &sums);
+    c->n = 0;
+  };
   pc.slope = data->screw_slope.data();
   pc.seg_z = data->screw_z.data();
-  pc.k_dphi = set.stiffness * dphi;
-  pc.qx = data->piece_qx.data();
-  pc.qy = data->piece_qy.data();
-  pc.qz = data->piece_qz.data();
-  pc.areas = data->piece_area.data();
-  pc.normal = data->piece_normal.data();
-  pc.g = data->piece_slope.data();
-  for (int k = 0; k < 12; ++k) pc.s[k] = data->piece_scratch.data() + k * data->piece_capacity;
-  ForceSums sums;
+  pc.half = 0.5 * hole.pitch;
+  const int M = data->labels;
+  pc.labels = M;
+  if (refining) {
+    pc.mode = PieceCollector::kBase;
+    pc.qx = data->base_qx.data();
+    pc.qy = data->base_qy.data();
+    pc.qz = data->base_qz.data();
+    pc.areas = data->base_area.data();
+    pc.normal = data->base_mr.data();
+    pc.g = data->base_slope.data();
+    pc.label = data->base_label.data();
+    pc.section = data->base_section.data();
+    std::fill(data->gap.begin(), data->gap.end(), -std::numeric_limits<double>::infinity());
+    std::fill(data->contact.begin(), data->contact.end(), 0);
+  } else {
+    pc.mode = PieceCollector::kPlain;
+    pc.scale = set.stiffness * dphi;
+    pc.weight = dphi;
+    use_batch(&pc);
+  }
 
   double* sr = data->screw_rho.data();
   double* sz = data->screw_z.data();
@@ -316,28 +534,111 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   double* hr = data->hole_rho.data();
   double* hz = data->hole_z.data();
   double* hk = data->hole_k.data();
-  for (int j = 0; j < N; ++j) {
-    const SectionFrame frame = MakeSectionFrame(screw, X_hs, model.cos_phi(j), model.sin_phi(j));
-    const int ns = ScrewProfile(screw, frame, 0.0, hole.length, sr, sz, sk, slope);
-    if (ns < 2) continue;
-    const int nh = HoleProfile(hole, HolePhase(hole, model.section_angle(j)), sz[0], sz[ns - 1],
-                               hr, hz, hk);
-    if (nh < 2) continue;
-    if (pc.n + ns + nh > data->piece_capacity) {  // a section adds fewer than ns + nh
-      AddPieceForces(pc, fp, &sums);
-      pc.n = 0;
-    }
+  // one section: its profiles within [z_lo, z_hi] and the sweep; false if nothing overlaps
+  auto run_section = [&](double c, double s, double lam, double z_lo, double z_hi) {
+    const SectionFrame frame = MakeSectionFrame(screw, X_hs, c, s);
+    const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope);
+    if (ns < 2) return;
+    long first = 0;
+    const int nh = HoleProfile(hole, lam, sz[0], sz[ns - 1], hr, hz, hk, &first);
+    if (nh < 2) return;
+    if (pc.mode != PieceCollector::kBase && pc.n + ns + nh > data->piece_capacity) flush(&pc);
     pc.frame = &frame;
+    pc.lam = lam;
+    pc.hole_first = first;
+    pc.hole_z = hz;
     SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{hr, hz, hk, nh}, pc);
+  };
+  for (int j = 0; j < N; ++j) {
+    if (refining) {
+      pc.section_index = j;
+      pc.gap_row = data->gap.data() + static_cast<size_t>(j) * M;
+      pc.contact_row = data->contact.data() + static_cast<size_t>(j) * M;
+    }
+    run_section(model.cos_phi(j), model.sin_phi(j), HolePhase(hole, model.section_angle(j)), 0.0,
+                hole.length);
   }
-  AddPieceForces(pc, fp, &sums);
+  double volume = 0.0;
+  if (!refining) {
+    flush(&pc);
+    volume = pc.volume;
+  } else {
+    // the weights of the base elements, then their forces in batches
+    unsigned char* flag = data->flag.data();
+    int* lo = data->flag_lo.data();
+    int* hi = data->flag_hi.data();
+    RefinedIntervals(N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
+                     flag, lo, hi, data->touch.data());
+    const double w_plain = 0.5 * dphi, w_fine = 0.5 * dphi / K;
+    const int nb = pc.n;
+    double* mr = data->base_mr.data();
+    auto refined_side = [&](int i, bool* l, bool* r) {
+      const int j = data->base_section[i], m = data->base_label[i];
+      const int left = j == 0 ? N - 1 : j - 1, ml = j == 0 ? m - 2 : m;
+      const bool in = m >= 0 && m < M;
+      *l = in && ml >= 0 && flag[static_cast<size_t>(left) * M + ml];
+      *r = in && flag[static_cast<size_t>(j) * M + m];
+    };
+    // worth it only where the flagged flanks carry a good part of the load (kRefineShare)
+    double total = 0.0, flagged = 0.0;
+    for (int i = 0; i < nb; ++i) {
+      bool l, r;
+      refined_side(i, &l, &r);
+      total += mr[i];
+      if (l || r) flagged += mr[i];
+    }
+    if (flagged < kRefineShare * total) {
+      std::fill(data->flag.begin(), data->flag.end(), 0);
+      std::fill(hi, hi + N, -1);
+    }
+    for (int i = 0; i < nb; ++i) {
+      bool l, r;
+      refined_side(i, &l, &r);
+      const double w = (l ? w_fine : w_plain) + (r ? w_fine : w_plain);
+      volume += mr[i] * w;
+      mr[i] *= set.stiffness * w;  // now k * volume
+    }
+    for (int b = 0; b < nb; b += data->piece_capacity) {
+      const int n = std::min(data->piece_capacity, nb - b);
+      AddPieceForces(PieceBatch{data->base_qx.data() + b, data->base_qy.data() + b,
+                                data->base_qz.data() + b, data->base_area.data() + b,
+                                data->base_slope.data() + b, mr + b, scratch, n},
+                     fp, &sums);
+    }
+    // the refined intervals' sub-sections, for their flagged flanks only
+    pc.mode = PieceCollector::kSub;
+    pc.gap_row = nullptr;
+    pc.contact_row = nullptr;
+    pc.n = 0;
+    pc.volume = 0.0;
+    pc.weight = dphi / K;
+    pc.scale = set.stiffness * (dphi / K);
+    use_batch(&pc);
+    for (int j = 0; j < N; ++j) {
+      const unsigned char* row = flag + static_cast<size_t>(j) * M;
+      if (hi[j] < lo[j]) continue;
+      ++out->refined_intervals;
+      pc.keep_row = row;
+      for (int i = 1; i < K; ++i) {
+        const double phi = dphi * j + i * (dphi / K);
+        const double lam = HolePhase(hole, phi);
+        // the flagged flanks' z-range, padded by 1.5 pitches (a region spans less)
+        const double z_lo = lam + (lo[j] - kLabelOffset - 3) * pc.half;
+        const double z_hi = lam + (hi[j] - kLabelOffset + 4) * pc.half;
+        run_section(std::cos(phi), std::sin(phi), lam, std::max(0.0, z_lo),
+                    std::min(hole.length, z_hi));
+      }
+    }
+    flush(&pc);
+    volume += pc.volume;
+  }
   out->F_s_h.head<3>() = R * sums.force;
   out->F_s_h.tail<3>() = R * sums.torque;
   out->normal_force_h = R * sums.normal;
   out->friction_force_h = R * sums.friction;
   out->normal_sum = sums.normal_sum;
   out->friction_sum = sums.friction_sum;
-  out->overlap_volume = pc.volume * dphi;
+  out->overlap_volume = volume;
   out->contact_radius = sums.normal_sum > 0.0 ? sums.radius_moment / sums.normal_sum : 0.0;
   out->pieces = sums.pieces;
 }

@@ -205,7 +205,7 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
 }
 
 int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
-                double* rho, double* z, double* drho_dz) {
+                double* rho, double* z, double* drho_dz, long* first_label) {
   const double s = hole.flank_slope();
   const double h = 0.5 * hole.pitch;
   const double a = std::max(0.0, z_min), b = std::min(hole.length, z_max);
@@ -213,6 +213,7 @@ int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, dou
   GridRange g;
   if (!MakeGridRange(lead_phase, h, a, b, hole.length, &g)) return 0;
   const int n = g.count();
+  if (first_label != nullptr) *first_label = g.m_first;
   // the hole's axis is h_z, so drho/dz is the flank slope of the grid interval
   rho[0] = g.start_on_grid ? (g.m_first % 2 == 0 ? hole.major_radius : hole.minor_radius)
                            : ProfileRadius(hole, g.u_start - lead_phase);

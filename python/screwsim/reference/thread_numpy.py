@@ -198,58 +198,190 @@ def section(screw, hole, phi, X_hs):
     }
 
 
+def _labelled_section(screw, hole, X_hs, phi):
+    """The section at ``phi`` for the wrench: its force-carrying regions (``mr`` > 0), each
+    with the ``label`` of the hole flank under its centroid, the largest penetration
+    d = r_screw - r_hole per hole flank (``gap``: label -> max of d at the ends of the merged
+    strips whose midpoint is on that flank, negative where the flank is clear) and the labels
+    in contact. Hole flank ``m`` is z in [lam + m p/2, lam + (m + 1) p/2], lam = kappa phi
+    mod p (phi in [0, 2 pi)): the same helicoid flank keeps its label as phi grows, and has
+    label m + 2 after a full turn."""
+    sp, slopes = screw_profile(screw, X_hs, phi)
+    hp = hole_profile(hole, phi)
+    lam = (hole.pitch / (2.0 * math.pi) * (phi % (2.0 * math.pi))) % hole.pitch
+    half = 0.5 * hole.pitch
+    regs = [r for r in penetration(sp, slopes, hp) if r["mr"] > 0]
+    for r in regs:
+        r["label"] = math.floor((r["centroid"][1] - lam) / half)
+    gap = {}
+    sz, sr, hz, hr = sp[:, 1], sp[:, 0], hp[:, 1], hp[:, 0]
+    z_lo, z_hi = max(sz[0], hz[0]), min(sz[-1], hz[-1])
+    if z_lo < z_hi:
+        zs = np.unique(np.concatenate([sz, hz, [z_lo, z_hi]]))
+        zs = zs[(zs >= z_lo) & (zs <= z_hi)]
+        d = np.interp(zs, sz, sr) - np.interp(zs, hz, hr)
+        for k in range(len(zs) - 1):
+            m = math.floor((0.5 * (zs[k] + zs[k + 1]) - lam) / half)
+            gap[m] = max(gap.get(m, -math.inf), d[k], d[k + 1])
+    return regs, gap, {r["label"] for r in regs}
+
+
+def refined_intervals(gaps, contacts):
+    """Which hole flanks (labels) each interval [phi_j, phi_j+1] integrates finely, from the
+    base sections' ``gaps`` and ``contacts`` (lists over j, as :func:`_labelled_section`).
+
+    A flank whose contact starts or ends between two sections (in contact at one, not at the
+    other) has its whole contact run refined, from the interval where it starts to the one
+    where it ends: refining only the ends would leave the run's inner intervals with trapezoid
+    errors that no longer cancel. A flank clear at both ends of an interval is refined there
+    when its penetration, extrapolated from the neighbouring sections, may reach zero inside
+    (a contact narrower than the sections' spacing). Labels m - 1 and m + 1 are refined with
+    m (a region near a hole vertex changes label). Returns a list of label sets over j."""
+    n = len(gaps)
+    flags = [set() for _ in range(n)]
+
+    def at(m, i):  # label m of section j in [0, n), seen at the unwrapped section i
+        return m + 2 * (i // n), i % n
+
+    def touching(m, i):
+        mm, jj = at(m, i)
+        return bool({mm - 1, mm, mm + 1} & contacts[jj])
+
+    def flag(i, m):  # interval starting at the unwrapped section i
+        mm, jj = at(m, i)
+        flags[jj] |= {mm - 1, mm, mm + 1}
+
+    def gap_at(m, i):
+        mm, jj = at(m, i)
+        return gaps[jj].get(mm, -math.inf)
+
+    for j in range(n):
+        s = 2 if j == n - 1 else 0
+        right = (j + 1) % n
+        labels = (set(gaps[j]) | contacts[j] | {m - s for m in contacts[right]}
+                  | {m - s for m in gaps[right]})
+        for m in sorted(labels):
+            a, b = m in contacts[j], (m + s) in contacts[right]
+            if a != b:
+                step, i0 = (1, j + 1) if b else (-1, j)
+                run = 0
+                while run < n and touching(m, i0 + step * run):
+                    run += 1
+                if run == n:  # touching all the way round: a label change, not a contact edge
+                    continue
+                for k in range(-1, run + 1):
+                    i = i0 + step * k
+                    flag(i if step == 1 else i - 1, m)
+            elif not a:
+                if touching(m, j) or touching(m, j + 1):
+                    continue
+                gl, gr = gap_at(m, j), gap_at(m, j + 1)
+                if not (math.isfinite(gl) and math.isfinite(gr)):
+                    continue
+                slope = abs(gr - gl)
+                for x, y in ((gap_at(m, j - 1), gl), (gap_at(m, j + 2), gr)):
+                    if math.isfinite(x):
+                        slope = max(slope, abs(y - x))
+                if max(gl, gr) + slope > 0.0:
+                    flag(j, m)
+    return flags
+
+
+# Refinement only pays where the refined flanks carry a good part of the load: with a thread
+# loaded all round, the runs that start and end are the partial first and last turns, whose
+# mild kinks the plain sections integrate well (THREAD_MODEL.md, "Integration over phi").
+REFINE_SHARE = 0.1
+
+
+def _worth_refining(flags, regions):
+    """False when the base elements on flagged flanks carry less than REFINE_SHARE of the
+    base sections' overlap volume (``regions``: per section, its labelled regions)."""
+    n = len(flags)
+    total = flagged = 0.0
+    for j in range(n):
+        left, shift = flags[j - 1], 2 if j == 0 else 0
+        for reg in regions[j]:
+            total += reg["mr"]
+            if reg["label"] in flags[j] or (reg["label"] - shift) in left:
+                flagged += reg["mr"]
+    return not flagged < REFINE_SHARE * total
+
+
 def wrench(
-    screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, sections, damping=0.0
+    screw, hole, X_hs, V_hs=None, *, stiffness, friction, slip_velocity, sections, damping=0.0,
+    refine=1,
 ):
     """Wrench (6,) of the hole on the screw in {h}, torque about the origin of {s}.
 
+    Integration over phi: the trapezoidal rule on ``sections`` sections, and on the intervals
+    that :func:`refined_intervals` picks, for the hole flanks it picks there, the trapezoidal
+    rule on ``refine`` times finer steps (``refine=1``: plain sections).
+
     Also returns a dict of by-products: ``normal_sum``, ``friction_sum``, ``overlap_volume``,
-    ``normal_force``, ``friction_force``.
+    ``normal_force``, ``friction_force``, ``refined`` (intervals refined).
     """
     X_hs = np.asarray(X_hs, dtype=float)
     R, t = X_hs[:3, :3], X_hs[:3, 3]
     V = np.zeros(6) if V_hs is None else np.asarray(V_hs, dtype=float)
     v, w = V[:3], V[3:]
     kappa = screw.pitch / (2.0 * math.pi)
-    dphi = 2.0 * math.pi / sections
+    n, K = sections, refine
+    dphi = 2.0 * math.pi / n
+    base = [_labelled_section(screw, hole, X_hs, dphi * j) for j in range(n)]
+    flags = [set() for _ in range(n)]
+    if K > 1:
+        flags = refined_intervals([b[1] for b in base], [b[2] for b in base])
+        if not _worth_refining(flags, [b[0] for b in base]):
+            flags = [set() for _ in range(n)]
+    elements = []  # (phi, region, weight)
+    for j in range(n):
+        left, shift = flags[j - 1], 2 if j == 0 else 0
+        for reg in base[j][0]:
+            m = reg["label"]
+            wl = dphi / (2 * K) if (m - shift) in left else 0.5 * dphi
+            wr = dphi / (2 * K) if m in flags[j] else 0.5 * dphi
+            elements.append((dphi * j, reg, wl + wr))
+    for j in range(n):
+        if not flags[j]:
+            continue
+        for i in range(1, K):
+            phi = dphi * j + i * (dphi / K)
+            for reg in _labelled_section(screw, hole, X_hs, phi)[0]:
+                if reg["label"] in flags[j]:
+                    elements.append((phi, reg, dphi / K))
     force, torque = np.zeros(3), np.zeros(3)
     normal_force, friction_force = np.zeros(3), np.zeros(3)
     normal_sum = friction_sum = volume = 0.0
-    for j in range(sections):
-        phi = dphi * j
+    for phi, reg, weight in elements:
         e_rho = np.array([math.cos(phi), math.sin(phi), 0.0])
-        sp, slopes = screw_profile(screw, X_hs, phi)
-        hp = hole_profile(hole, phi)
-        for reg in penetration(sp, slopes, hp):
-            if not reg["mr"] > 0:
-                continue
-            rho_c, z_c = reg["centroid"]
-            q = rho_c * e_rho + np.array([0.0, 0.0, z_c])  # the centroid in {h}
-            x, y, _ = R.T @ (q - t)
-            r = math.hypot(x, y)
-            g = reg["slope"]
-            e_r = np.array([x / r, y / r, 0.0])
-            e_th = np.array([-y / r, x / r, 0.0])
-            n_s = e_r + g * kappa / r * e_th - g * np.array([0.0, 0.0, 1.0])
-            n = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
-            N = stiffness * reg["mr"] * dphi  # k * volume
-            vel = v + np.cross(w, q - t)
-            N = max(0.0, N * (1.0 + damping * (vel @ n)))  # Hunt-Crossley damping
-            v_t = vel - (vel @ n) * n
-            f_n = -N * n
-            f_t = -friction * N * v_t / math.sqrt(v_t @ v_t + slip_velocity**2)
-            force += f_n + f_t
-            torque += np.cross(q - t, f_n + f_t)
-            normal_force += f_n
-            friction_force += f_t
-            normal_sum += N
-            friction_sum += float(np.linalg.norm(f_t))
-            volume += reg["mr"] * dphi
+        rho_c, z_c = reg["centroid"]
+        q = rho_c * e_rho + np.array([0.0, 0.0, z_c])  # the centroid in {h}
+        x, y, _ = R.T @ (q - t)
+        r = math.hypot(x, y)
+        g = reg["slope"]
+        e_r = np.array([x / r, y / r, 0.0])
+        e_th = np.array([-y / r, x / r, 0.0])
+        n_s = e_r + g * kappa / r * e_th - g * np.array([0.0, 0.0, 1.0])
+        nrm = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
+        N = stiffness * reg["mr"] * weight  # k * volume
+        vel = v + np.cross(w, q - t)
+        N = max(0.0, N * (1.0 + damping * (vel @ nrm)))  # Hunt-Crossley damping
+        v_t = vel - (vel @ nrm) * nrm
+        f_n = -N * nrm
+        f_t = -friction * N * v_t / math.sqrt(v_t @ v_t + slip_velocity**2)
+        force += f_n + f_t
+        torque += np.cross(q - t, f_n + f_t)
+        normal_force += f_n
+        friction_force += f_t
+        normal_sum += N
+        friction_sum += float(np.linalg.norm(f_t))
+        volume += reg["mr"] * weight
     details = {
         "normal_sum": normal_sum,
         "friction_sum": friction_sum,
         "overlap_volume": volume,
         "normal_force": normal_force,
         "friction_force": friction_force,
+        "refined": sum(1 for f in flags if f),
     }
     return np.concatenate([force, torque]), details

@@ -45,6 +45,7 @@ inline constexpr double kDefaultStiffness = 1.0e10;     // k (N/m^3), see docs/T
 inline constexpr double kDefaultFriction = 0.15;        // mu: lubricated steel on steel
 inline constexpr double kDefaultSlipVelocity = 1.0e-4;  // v_slip (m/s)
 inline constexpr int kDefaultSections = 20;             // N
+inline constexpr int kDefaultRefine = 4;                // K: steps per refined interval
 inline constexpr double kDefaultHoleScale = 1.07;       // hole radii / screw radii (paper)
 
 struct ThreadSettings {
@@ -53,6 +54,10 @@ struct ThreadSettings {
   double slip_velocity = kDefaultSlipVelocity; // v_slip (m/s), > 0
   double damping = 0.0;                        // d (s/m), >= 0: Hunt-Crossley normal damping
   int sections = kDefaultSections;             // N, in [1, 100000]
+  // K, in [1, 64]: where a flank's contact starts or ends between sections (or may touch
+  // between them), its whole contact run is integrated with K times finer steps (docs/
+  // THREAD_MODEL.md, "Integration over phi"); 1: the plain trapezoidal rule on N sections.
+  int refine = kDefaultRefine;
 };
 
 // The constant, validated model: geometry, settings and the section angles.
@@ -68,6 +73,7 @@ class ThreadModel {
   const ThreadGeometry& hole() const { return hole_; }  // hole().length is the hole's depth
   const ThreadSettings& settings() const { return settings_; }
   int sections() const { return settings_.sections; }
+  int refine() const { return settings_.refine; }
   double section_angle(int j) const { return kTwoPi * j / settings_.sections; }
   double cos_phi(int j) const { return cos_phi_[j]; }
   double sin_phi(int j) const { return sin_phi_[j]; }
@@ -93,6 +99,17 @@ struct ThreadData {
   std::vector<double> piece_qx, piece_qy, piece_qz, piece_area, piece_normal, piece_slope;
   int piece_capacity = 0;
   std::vector<double> piece_scratch;  // 12 x piece_capacity, for the force evaluation
+  // refinement (refine > 1): the base sections' elements all wait for their weights
+  std::vector<double> base_qx, base_qy, base_qz, base_area, base_mr, base_slope;
+  std::vector<int> base_label, base_section;
+  int base_capacity = 0;
+  // per base section j and hole flank label m (index j * labels + m + kLabelOffset): the
+  // largest penetration d (-inf where the flank is not in the section), contact, refinement
+  int labels = 0;
+  std::vector<double> gap;
+  std::vector<unsigned char> contact, flag;
+  std::vector<int> flag_lo, flag_hi;  // per interval: the flagged labels' index range
+  std::vector<unsigned char> touch;   // scratch: sections x labels
 };
 
 // The wrench and its by-products.
@@ -106,6 +123,7 @@ struct ThreadWrench {
   double contact_radius = 0.0; // normal-force-weighted mean distance of the pieces from the
                                // screw axis (m), 0 without contact
   int pieces = 0;              // force elements
+  int refined_intervals = 0;   // intervals between sections integrated with refine steps
 };
 
 // The wrench of the hole on the screw at pose X_hs and twist V_hs (see the top of this file).

@@ -94,8 +94,10 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
 // Writes the hole's section polyline at angle phi (kappa phi = lead_phase in [0, p)), z
 // ascending, restricted to [max(0, z_min), min(depth, z_max)] extended to the next vertices,
 // with the slopes drho_dz of its segments.
+// first_label (optional): the grid index m of segment 0, the hole flank between
+// z = lead_phase + m p / 2 and the next vertex (segment k is flank first_label + k).
 int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
-                double* rho, double* z, double* drho_dz);
+                double* rho, double* z, double* drho_dz, long* first_label = nullptr);
 
 // Upper bound of the vertices either profile function writes for a thread of this length.
 inline int MaxProfileVertices(const ThreadGeometry& g) {
@@ -104,9 +106,12 @@ inline int MaxProfileVertices(const ThreadGeometry& g) {
 
 // ---------------------------------------------------------------------------------------
 // Plane sweep. The visitor gets every strip of penetration, in z order:
-//   vis.Strip(seg, za, zb, rs_a, rs_b, rh_a, rh_b)  screw segment seg, za < zb, screw radii
+//   vis.Strip(seg, hseg, za, zb, rs_a, rs_b, rh_a, rh_b)  screw segment seg, hole segment
+//        hseg, za < zb, screw radii
 //        rs and hole radii rh at both ends, rs >= rh on the strip (equal at a crossing);
-//   vis.EndRegion()  after the last strip of a connected region.
+//   vis.EndRegion()  after the last strip of a connected region;
+//   vis.Gap(j, da, db)  for every strip of the merged breakpoints, penetrating or not: hole
+//        segment j, d = rs - rh at both ends (the refinement's clearance per hole flank).
 // Strip integrals (exact for linear radii), with d = rs - rh, sigma = rs + rh, h = zb - za:
 //   area          A   = h (d_a + d_b) / 2
 //   int z dA      M_z = h [za (2 d_a + d_b) + zb (d_a + 2 d_b)] / 6
@@ -130,7 +135,8 @@ struct Polyline {
 };
 
 template <class Visitor>
-void SweepPenetration(const Polyline& S, const Polyline& H, Visitor& vis) {
+[[gnu::always_inline]] inline void SweepPenetration(const Polyline& S, const Polyline& H,
+                                                    Visitor& vis) {
   if (S.n < 2 || H.n < 2) return;
   const double z_lo = std::max(S.z[0], H.z[0]);
   const double z_hi = std::min(S.z[S.n - 1], H.z[H.n - 1]);
@@ -153,19 +159,20 @@ void SweepPenetration(const Polyline& S, const Polyline& H, Visitor& vis) {
     const double rsb = at_s ? S.rho[i + 1] : S.rho[i] + S.k[i] * (zb - S.z[i]);
     const double rhb = at_h ? H.rho[j + 1] : H.rho[j] + H.k[j] * (zb - H.z[j]);
     const double db = rsb - rhb;
+    vis.Gap(j, da, db);
     if (da > 0.0 || db > 0.0) {
       if (da > 0.0 && db > 0.0) {
-        vis.Strip(i, za, zb, rsa, rsb, rha, rhb);
+        vis.Strip(i, j, za, zb, rsa, rsb, rha, rhb);
         open = true;
       } else if (da > 0.0) {  // leaves the wall inside the strip
         const double w = da / (da - db), zc = za + w * (zb - za), rc = rsa + w * (rsb - rsa);
-        if (zc > za) vis.Strip(i, za, zc, rsa, rc, rha, rc);
+        if (zc > za) vis.Strip(i, j, za, zc, rsa, rc, rha, rc);
         vis.EndRegion();
         open = false;
       } else {  // enters the wall inside the strip
         const double w = da / (da - db), zc = za + w * (zb - za), rc = rsa + w * (rsb - rsa);
         open = zb > zc;
-        if (open) vis.Strip(i, zc, zb, rc, rsb, rc, rhb);
+        if (open) vis.Strip(i, j, zc, zb, rc, rsb, rc, rhb);
       }
     }
     if (last) break;
