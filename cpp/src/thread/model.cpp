@@ -67,6 +67,7 @@ struct PieceCollector {
   int labels = 0, section_index = 0;
   double* gap_row = nullptr;              // base: per label, the largest penetration
   unsigned char* contact_row = nullptr;   // base: per label, an element there
+  int* contact_count = nullptr;           // base: per label, the sections with contact
   const unsigned char* keep_row = nullptr;  // sub: per label, refined in this interval
   // the region being accumulated
   int first_seg = -1, last_seg = -1, first_hole = 0, last_hole = 0;
@@ -107,6 +108,7 @@ struct PieceCollector {
         const bool inside = m >= 0 && m < labels;
         if (mode == kSub) keep = inside && keep_row[m];
         if (mode == kBase && inside) {
+          if (!contact_row[m]) ++contact_count[m];
           contact_row[m] = 1;
           used_lo = std::min(used_lo, static_cast<int>(m));
           used_hi = std::max(used_hi, static_cast<int>(m));
@@ -457,6 +459,7 @@ ThreadData::ThreadData(const ThreadModel& model) {
     contact.resize(static_cast<size_t>(N) * labels);
     flag.resize(static_cast<size_t>(N) * labels);
     touch.resize(static_cast<size_t>(N) * labels);
+    contact_count.resize(labels);
     flag_lo.resize(N);
     flag_hi.resize(N);
   }
@@ -520,6 +523,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     pc.section = data->base_section.data();
     std::fill(data->gap.begin(), data->gap.end(), -std::numeric_limits<double>::infinity());
     std::fill(data->contact.begin(), data->contact.end(), 0);
+    std::fill(data->contact_count.begin(), data->contact_count.end(), 0);
+    pc.contact_count = data->contact_count.data();
   } else {
     pc.mode = PieceCollector::kPlain;
     pc.scale = set.stiffness * dphi;
@@ -567,11 +572,26 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     unsigned char* flag = data->flag.data();
     int* lo = data->flag_lo.data();
     int* hi = data->flag_hi.data();
-    RefinedIntervals(N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
-                     flag, lo, hi, data->touch.data());
     const double w_plain = 0.5 * dphi, w_fine = 0.5 * dphi / K;
     const int nb = pc.n;
     double* mr = data->base_mr.data();
+    // Only flanks in contact in fewer than N sections can be flagged (a flagged run stops
+    // where neither the flank nor its neighbours touch): when those carry less than
+    // kRefineShare of the load, the refinement would be dropped below anyway (a thread
+    // loaded all round), and the flags need not be worked out.
+    double total = 0.0, partial = 0.0;
+    for (int i = 0; i < nb; ++i) {
+      const int m = data->base_label[i];
+      total += mr[i];
+      if (!(m >= 0 && m < M && data->contact_count[m] >= N)) partial += mr[i];
+    }
+    if (partial < kRefineShare * total) {
+      std::fill(data->flag.begin(), data->flag.end(), 0);
+      std::fill(hi, hi + N, -1);
+    } else {
+      RefinedIntervals(N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
+                       flag, lo, hi, data->touch.data());
+    }
     auto refined_side = [&](int i, bool* l, bool* r) {
       const int j = data->base_section[i], m = data->base_label[i];
       const int left = j == 0 ? N - 1 : j - 1, ml = j == 0 ? m - 2 : m;
@@ -580,7 +600,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       *r = in && flag[static_cast<size_t>(j) * M + m];
     };
     // worth it only where the flagged flanks carry a good part of the load (kRefineShare)
-    double total = 0.0, flagged = 0.0;
+    double flagged = 0.0;
+    total = 0.0;
     for (int i = 0; i < nb; ++i) {
       bool l, r;
       refined_side(i, &l, &r);

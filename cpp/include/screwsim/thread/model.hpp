@@ -110,6 +110,7 @@ struct ThreadData {
   std::vector<unsigned char> contact, flag;
   std::vector<int> flag_lo, flag_hi;  // per interval: the flagged labels' index range
   std::vector<unsigned char> touch;   // scratch: sections x labels
+  std::vector<int> contact_count;     // per label: the base sections with contact
 };
 
 // The wrench and its by-products.
