@@ -221,8 +221,8 @@ struct PieceCollector {
       // the contact starts or ends here: refine its whole run, unless it goes all round
       const int step = b ? 1 : -1, i0 = b ? j + 1 : j;
       int run = 0;
-      while (run < N && touching(m, i0 + step * run)) ++run;
-      if (run == N) continue;
+      while (run <= N / 2 && touching(m, i0 + step * run)) ++run;
+      if (run > N / 2) continue;  // a long run: its ends are smooth enough
       for (int k = -1; k <= run; ++k) {
         const int i = i0 + step * k;
         set_flag(step == 1 ? i : i - 1, m);

@@ -232,8 +232,10 @@ def refined_intervals(gaps, contacts):
 
     A flank whose contact starts or ends between two sections (in contact at one, not at the
     other) has its whole contact run refined, from the interval where it starts to the one
-    where it ends: refining only the ends would leave the run's inner intervals with trapezoid
-    errors that no longer cancel. A flank clear at both ends of an interval is refined there
+    where it ends, when the run covers at most half the sections: refining only the ends
+    would leave the run's inner intervals with trapezoid errors that no longer cancel, and a
+    longer run (a partial first or last turn of a loaded thread) is a wide, smooth bump that
+    the plain sections integrate well. A flank clear at both ends of an interval is refined there
     when its penetration, extrapolated from the neighbouring sections, may reach zero inside
     (a contact narrower than the sections' spacing). Labels m - 1 and m + 1 are refined with
     m (a region near a hole vertex changes label). Returns a list of label sets over j."""
@@ -267,7 +269,7 @@ def refined_intervals(gaps, contacts):
                 run = 0
                 while run < n and touching(m, i0 + step * run):
                     run += 1
-                if run == n:  # touching all the way round: a label change, not a contact edge
+                if run > n // 2:  # a long run: its ends are smooth enough (see above)
                     continue
                 for k in range(-1, run + 1):
                     i = i0 + step * k
