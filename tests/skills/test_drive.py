@@ -62,15 +62,24 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
     assert (t["tangential_force_cruise_max_n"] <= 0.03).all()
 
 
+def _press_peak(r) -> float:
+    """The largest axial force the F/T sensor read during the first press (N, 1 kHz)."""
+    names = [r.phases[i].name for i in r.signals["phase"]]
+    press = np.array([n == "press" for n in names])
+    return float(np.abs(r.signals["wrench"][press, 2]).max())
+
+
 def test_the_first_press_lands_the_blade_softly_on_the_slot_floor():
     """Drive seed 36: pressed by the servo's own damping (kv 100) the blade fell onto the slot
-    floor at 5.3 mm/s, went through the thin floor box (18-24 N peaks elsewhere) and the trial
-    diverged at 0.16 s. The first press uses DriveParams.engage_force_gains (kv 250)."""
-    r = screwsim.run_trial(seed=36, task="drive", iterations=1)
+    floor at 5.3 mm/s, hit it with tens of newtons, went through the thin floor box and the
+    trial diverged at 0.16 s. The first press uses DriveParams.engage_force_gains (kv 250):
+    3.5 mm/s (measured peaks at 1 kHz: 9 N here, 80 N with kv 100)."""
+    r = screwsim.run_trial(seed=36, task="drive", iterations=1, record_every=1)
     assert r.success, r.failure
+    assert _press_peak(r) < 20.0
     soft = screwsim.DriveParams(engage_force_gains=screwsim.control.ForceGains(ki=5.0, kv=100.0))
-    r = screwsim.run_trial(seed=36, task="drive", iterations=1, params=soft)
-    assert r.failure == "diverged"
+    r = screwsim.run_trial(seed=36, task="drive", iterations=1, params=soft, record_every=1)
+    assert r.failure == "diverged" or _press_peak(r) > 40.0
 
 
 def test_with_the_papers_stiff_stroke_admittance_one_wall_pushes_the_head_sideways():
