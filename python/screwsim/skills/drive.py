@@ -73,9 +73,9 @@ class DriveParams:
             bears on the walls. 2.5 times the axial damping (kv 250) settles the landing's
             bounce (0.1-26 N at 1 kHz) before the stroke starts (steady torquing inside
             5 +- 0.02 N in 19 of 20 drive trials, 13 with kv 100), and on the first press it
-            slows the blade's fall onto the floor to 3.5 mm/s, peak 6-7 N (kv 100: 5.3 mm/s,
-            peaks of 18-24 N; in drive seed 36 the blade went through the slot floor and the
-            trial diverged; docs/CONTROL.md).
+            slows the blade's fall onto the floor to 3.5 mm/s, the filtered axial force at
+            most 6-7 N (kv 100: 5.3 mm/s and 18-24 N; in drive seed 36 the blade went through
+            the slot floor and the trial diverged; docs/CONTROL.md).
         stroke_force_gains: the axial servo's gains during strokes (default the same as
             ``force_gains``; kv 150 was measured too, docs/CONTROL.md).
         seat_torque: axial torque that confirms the blade is back in the slot (N m).
