@@ -540,8 +540,20 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   double* hz = data->hole_z.data();
   double* hk = data->hole_k.data();
   // one section: its profiles within [z_lo, z_hi] and the sweep; false if nothing overlaps
-  auto run_section = [&](double c, double s, double lam, double z_lo, double z_hi) {
-    const SectionFrame frame = MakeSectionFrame(screw, X_hs, c, s);
+  // the base sections guess their screw phase from the previous one, turned by the spacing
+  PhaseHint hint;
+  bool have_hint = false;
+  const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
+  auto run_section = [&](double c, double s, double lam, double z_lo, double z_hi,
+                         bool base) {
+    const SectionFrame frame =
+        MakeSectionFrame(screw, X_hs, c, s, (base && have_hint) ? &hint : nullptr);
+    if (base) {
+      hint.angle = frame.psi - dphi;
+      hint.cos = frame.u_x * cos_d + frame.u_y * sin_d;
+      hint.sin = frame.u_y * cos_d - frame.u_x * sin_d;
+      have_hint = true;
+    }
     const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope);
     if (ns < 2) return;
     long first = 0;
@@ -561,7 +573,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       pc.contact_row = data->contact.data() + static_cast<size_t>(j) * M;
     }
     run_section(model.cos_phi(j), model.sin_phi(j), HolePhase(hole, model.section_angle(j)), 0.0,
-                hole.length);
+                hole.length, true);
   }
   double volume = 0.0;
   if (!refining) {
@@ -647,7 +659,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
         const double z_lo = lam + (lo[j] - kLabelOffset - 3) * pc.half;
         const double z_hi = lam + (hi[j] - kLabelOffset + 4) * pc.half;
         run_section(std::cos(phi), std::sin(phi), lam, std::max(0.0, z_lo),
-                    std::min(hole.length, z_hi));
+                    std::min(hole.length, z_hi), false);
       }
     }
     flush(&pc);

@@ -8,9 +8,10 @@ namespace screwsim::thread {
 
 namespace {
 
-// Profile radius of a thread at axial coordinate w measured from a crest.
-inline double ProfileRadius(const ThreadGeometry& g, double w) {
-  const double q = w / g.pitch;
+// Profile radius of a thread at axial coordinate w measured from a crest (inv_pitch =
+// 1 / g.pitch).
+inline double ProfileRadius(const ThreadGeometry& g, double inv_pitch, double w) {
+  const double q = w * inv_pitch;
   const double t = q - static_cast<double>(static_cast<long>(q) - (q < static_cast<long>(q)));
   // t in [0, 1): 0 crest, 1/2 root
   return g.major_radius - g.flank_slope() * g.pitch * std::min(t, 1.0 - t);
@@ -19,16 +20,23 @@ inline double ProfileRadius(const ThreadGeometry& g, double w) {
 // Slope dr/du on grid interval m (from vertex m to m + 1): crests at even m.
 inline double IntervalSlope(long m, double s) { return (m % 2 == 0) ? -s : s; }
 
-// floor(x / h) and ceil(x / h) without the libm calls (|x / h| is far below 2^62 here).
-inline long FloorDiv(double x, double h) {
-  const double q = x / h;
-  const long t = static_cast<long>(q);
-  return t - (q < static_cast<double>(t));
+// The largest m with m h <= x, and the smallest with m h >= x (inv_h = 1 / h; no libm call
+// or division: |x / h| is far below 2^62 here, and the product's rounding is corrected).
+inline long FloorDiv(double x, double h, double inv_h) {
+  const double q = x * inv_h;
+  long t = static_cast<long>(q);
+  t -= (q < static_cast<double>(t));
+  if (t * h > x) --t;
+  else if ((t + 1) * h <= x) ++t;
+  return t;
 }
-inline long CeilDiv(double x, double h) {
-  const double q = x / h;
-  const long t = static_cast<long>(q);
-  return t + (q > static_cast<double>(t));
+inline long CeilDiv(double x, double h, double inv_h) {
+  const double q = x * inv_h;
+  long t = static_cast<long>(q);
+  t += (q > static_cast<double>(t));
+  if (t * h < x) ++t;
+  else if ((t - 1) * h >= x) --t;
+  return t;
 }
 
 // The vertices of a triangle-wave grid u_m = phase + m h (m even: crest) covering [lo, hi],
@@ -43,8 +51,9 @@ struct GridRange {
   int count() const { return static_cast<int>(m_last - m_first) + 2; }
 };
 
-bool MakeGridRange(double phase, double h, double lo, double hi, double top, GridRange* g) {
-  const long m_lo = FloorDiv(lo - phase, h), m_hi = CeilDiv(hi - phase, h);
+bool MakeGridRange(double phase, double h, double inv_h, double lo, double hi, double top,
+                   GridRange* g) {
+  const long m_lo = FloorDiv(lo - phase, h, inv_h), m_hi = CeilDiv(hi - phase, h, inv_h);
   long m = m_lo;
   bool start_on_grid = phase + m * h >= 0.0;
   if (!start_on_grid) {
@@ -83,7 +92,7 @@ void FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
 }  // namespace
 
 SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
-                              double sin_phi) {
+                              double sin_phi, const PhaseHint* hint) {
   SectionFrame f;
   const Matrix3& R = X_hs.linear();
   const Vector3& t = X_hs.translation();
@@ -107,14 +116,34 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
       nrm = 1.0;
     }
   }
-  ux /= nrm;
-  uy /= nrm;
+  const double inv_nrm = 1.0 / nrm;
+  ux *= inv_nrm;
+  uy *= inv_nrm;
   if (f.b.x() * ux + f.b.y() * uy < 0.0) {
     ux = -ux;
     uy = -uy;
   }
   const double upx = -uy, upy = ux;  // u_perp = s_z x u
-  double phase = kappa * std::atan2(uy, ux);  // in [-p/2, p/2]
+  // psi = atan2(uy, ux); near a guess, as the guess plus asin of the small cross product
+  // (a series: |x| < 0.02 leaves terms below 1e-27)
+  double psi;
+  const double cr = hint ? hint->cos * uy - hint->sin * ux : 1.0;
+  const double dt = hint ? hint->cos * ux + hint->sin * uy : -1.0;
+  if (hint && dt > 0.0 && std::abs(cr) < 0.02) {
+    const double x2 = cr * cr;
+    const double series =
+        1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
+        x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
+    psi = hint->angle + cr * series;
+    if (psi > kPi) psi -= kTwoPi;
+    if (psi < -kPi) psi += kTwoPi;
+  } else {
+    psi = std::atan2(uy, ux);
+  }
+  f.psi = psi;
+  f.u_x = ux;
+  f.u_y = uy;
+  double phase = kappa * psi;  // in [-p/2, p/2]
   if (phase < 0.0) phase += screw.pitch;
   if (phase >= screw.pitch) phase -= screw.pitch;
   f.screw_phase = phase;
@@ -161,7 +190,8 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   double u_lo = 0.0, u_hi = L;
   // (the delta^2 terms are far below the padding)
   if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
-    const double ic = 1.0 / f.crest.z1, ir = 1.0 / f.root.z1;
+    const double inv = 1.0 / (f.crest.z1 * f.root.z1);
+    const double ic = f.root.z1 * inv, ir = f.crest.z1 * inv;
     const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
                          (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
     u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
@@ -170,7 +200,8 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   }
   const double phase = f.screw_phase;
   GridRange g;
-  if (!MakeGridRange(phase, h, u_lo, u_hi, L, &g)) return 0;
+  const double inv_pitch = 1.0 / screw.pitch;
+  if (!MakeGridRange(phase, h, 2.0 * inv_pitch, u_lo, u_hi, L, &g)) return 0;
   const int n = g.count();
   // z ascending: in every sane pose the screw's axis points out of the hole (s_z ~ -h_z), so
   // z falls with u and the vertices are written from the back.
@@ -184,7 +215,8 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   if (g.start_on_grid) {
     grid_vertex(g.m_first, g.u_start);
   } else {
-    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start, &rho[k], &z[k]);
+    ScrewVertex(f, kappa, ProfileRadius(screw, inv_pitch, g.u_start - phase), g.u_start,
+                &rho[k], &z[k]);
   }
   slope[sk] = IntervalSlope(g.m_first, s);
   k += step;
@@ -198,7 +230,8 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   if (g.end_on_grid) {
     grid_vertex(g.m_end, g.u_end);
   } else {
-    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &rho[k], &z[k]);
+    ScrewVertex(f, kappa, ProfileRadius(screw, inv_pitch, g.u_end - phase), g.u_end, &rho[k],
+                &z[k]);
   }
   FinishProfile(rho, z, drho_dz, n);
   return n;
@@ -211,12 +244,13 @@ int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, dou
   const double a = std::max(0.0, z_min), b = std::min(hole.length, z_max);
   if (!(a < b)) return 0;
   GridRange g;
-  if (!MakeGridRange(lead_phase, h, a, b, hole.length, &g)) return 0;
+  const double inv_pitch = 1.0 / hole.pitch;
+  if (!MakeGridRange(lead_phase, h, 2.0 * inv_pitch, a, b, hole.length, &g)) return 0;
   const int n = g.count();
   if (first_label != nullptr) *first_label = g.m_first;
   // the hole's axis is h_z, so drho/dz is the flank slope of the grid interval
   rho[0] = g.start_on_grid ? (g.m_first % 2 == 0 ? hole.major_radius : hole.minor_radius)
-                           : ProfileRadius(hole, g.u_start - lead_phase);
+                           : ProfileRadius(hole, inv_pitch, g.u_start - lead_phase);
   z[0] = g.u_start;
   drho_dz[0] = IntervalSlope(g.m_first, s);
   int k = 1;
@@ -226,7 +260,7 @@ int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, dou
     drho_dz[k] = IntervalSlope(m, s);
   }
   rho[k] = g.end_on_grid ? (g.m_end % 2 == 0 ? hole.major_radius : hole.minor_radius)
-                         : ProfileRadius(hole, g.u_end - lead_phase);
+                         : ProfileRadius(hole, inv_pitch, g.u_end - lead_phase);
   z[k] = g.u_end;
   drho_dz[k] = 0.0;
   return n;

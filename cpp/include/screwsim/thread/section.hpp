@@ -47,6 +47,8 @@ struct SectionFrame {
   double cos_phi = 1.0, sin_phi = 0.0;
   // Crest phase of the screw's matching half-plane: crests at u_ax = screw_phase + n p.
   double screw_phase = 0.0;
+  // The half-plane's radial direction u = (cos psi, sin psi, 0) in {s}, psi in [-pi, pi].
+  double psi = 0.0, u_x = 1.0, u_y = 0.0;
   // For the screw vertex (r, u_ax):  delta = -(m_t + u_ax a_z) / (r a_up + kappa a_z),
   //   rho = e_t + r (1 - delta^2/2) b_u + r delta b_up + (u_ax + kappa delta) b_z,
   //   z   = t_z + r (1 - delta^2/2) c_u + r delta c_up + (u_ax + kappa delta) c_z.
@@ -68,9 +70,16 @@ struct SectionFrame {
   Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ(), o = Vector3::Zero();
 };
 
+// A guess of the angle psi of the section's radial direction u in {s}, e.g. the previous
+// section's turned by the spacing: the frame then finds psi as the guess plus a small
+// correction (a short series instead of atan2), or by atan2 when the guess is off.
+struct PhaseHint {
+  double angle = 0.0, cos = 1.0, sin = 0.0;
+};
+
 // Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}).
 SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
-                              double sin_phi);
+                              double sin_phi, const PhaseHint* hint = nullptr);
 
 // The map of the screw's section vertices of radius r (see SectionFrame).
 SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r);
