@@ -131,9 +131,11 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
   const double dt = hint ? hint->cos * ux + hint->sin * uy : -1.0;
   if (hint && dt > 0.0 && std::abs(cr) < 0.02) {
     const double x2 = cr * cr;
+    // |x| < 1e-4 (a screw within ~0.01 rad of the hole's axis): the x^7 term is below 1e-29
     const double series =
-        1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
-        x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
+        x2 < 1e-8 ? 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40))
+                  : 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
+                    x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
     psi = hint->angle + cr * series;
     if (psi > kPi) psi -= kTwoPi;
     if (psi < -kPi) psi += kTwoPi;
@@ -167,8 +169,9 @@ SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, doubl
   SectionFrame::VertexMap v;
   const double den = r * f.a_up + kappa * f.a_z;
   if (std::abs(den) > 0.1 * r) {  // else the screw axis lies in P_phi's normal direction
-    v.d0 = -f.m_t / den;
-    v.d1 = -f.a_z / den;
+    const double inv = -1.0 / den;
+    v.d0 = f.m_t * inv;
+    v.d1 = f.a_z * inv;
   }
   // rho = e_t + r b_u + u b_z + delta (r b_up + kappa b_z) - (r b_u / 2) delta^2, same for z
   const double tb = r * f.b_up + kappa * f.b_z, tc = r * f.c_up + kappa * f.c_z;
