@@ -219,8 +219,9 @@ def test_default_stiffness_carries_a_clamp_load_and_holds_5_newton_without_sinki
 @pytest.mark.parametrize("angle", [0.0, 1.0, 2.5, 4.0])
 def test_lateral_offset_gives_a_restoring_lateral_force_that_grows(model, angle):
     """Beyond the lateral free play (~0.27 mm) the hole pushes the screw back. Near the onset
-    the contact arc is narrower than the section spacing (18 deg at the default 20 sections), so
-    the direction leans towards the nearest section; with fine sections it is exact."""
+    the contact arc is narrower than the section spacing (18 deg at 20 sections): plain
+    sections lean the force towards the nearest one (cos 0.66 off the offset at worst), the
+    default refinement keeps it within cos 0.96, and 400 plain sections are exact to 1 %."""
     d = np.array([math.cos(angle), math.sin(angle), 0.0])
     fine = ThreadModel(PAPER, sections=400)
     previous = 0.0
@@ -228,7 +229,7 @@ def test_lateral_offset_gives_a_restoring_lateral_force_that_grows(model, angle)
         X = model.centred_pose(12.3)
         X[:3, 3] += offset * d
         f = model.wrench(X)[:3]
-        assert f @ d < -0.5 * np.linalg.norm(f)
+        assert f @ d < -0.95 * np.linalg.norm(f)
         assert -(f @ d) > previous
         previous = -(f @ d)
         f = fine.wrench(X)[:3]
