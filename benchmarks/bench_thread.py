@@ -70,12 +70,7 @@ def bare_mj_step_times(repeats: int) -> tuple[float, float]:
     the default scene, whose step already includes one thread wrench (the screw centred in
     its free play, 13 turns engaged, no contact)."""
     scene = screwsim.build_scene()
-    spec = scene.spec
-    spec.body("screw").plugin.active = False
-    for pl in list(spec.plugins):
-        if pl.name == "thread":
-            spec.delete(pl)
-    m0 = spec.compile()
+    m0 = screwsim.build_scene().without_thread()
     d0 = mujoco.MjData(m0)
     with_thread = _step_time(scene.model, scene.data, repeats)
     without = _step_time(m0, d0, repeats)

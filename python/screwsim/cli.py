@@ -604,12 +604,7 @@ def bench(*, quick: bool = False) -> dict:
     out["mj_step_s"] = _best_time(bare, repeats) / n_steps
     # the same scene without the thread plugin: the scene's own physics, which the thread's
     # cost is compared with (the default scene's step already includes one thread wrench)
-    spec = build_scene().spec
-    spec.body("screw").plugin.active = False
-    for pl in list(spec.plugins):
-        if pl.name == "thread":
-            spec.delete(pl)
-    m0 = spec.compile()
+    m0 = build_scene().without_thread()
     d0 = mujoco.MjData(m0)
 
     def bare_no_thread():

@@ -216,6 +216,16 @@ class Scene:
         """The scene as MJCF text (e.g. to open it in MuJoCo's viewer)."""
         return self.spec.to_xml()
 
+    def without_thread(self) -> mujoco.MjModel:
+        """The same scene compiled without the screw's thread plugin (the screw then hangs on
+        nothing but its contacts): the scene's own physics, for comparing the thread's cost
+        with one bare ``mj_step``. Changes this scene's spec; build a fresh scene for it."""
+        self.spec.body("screw").plugin.active = False
+        for pl in list(self.spec.plugins):
+            if pl.name == "thread":
+                self.spec.delete(pl)
+        return self.spec.compile()
+
     @property
     def premount_gap(self) -> float:
         """The actual gap under the head at the start (m), see :func:`thread_placement`."""

@@ -162,3 +162,9 @@ def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refi
     assert np.linalg.norm(det.wrench[:3]) > 1.0  # in contact
     assert (det.refined_intervals > 0) == (refine > 1)
     np.testing.assert_allclose(st, det.wrench, rtol=1e-9, atol=1e-9 * np.abs(det.wrench).max())
+
+
+def test_scene_without_thread_has_no_thread_plugin():
+    m0 = screwsim.build_scene().without_thread()
+    names = [mujoco.mj_id2name(m0, mujoco.mjtObj.mjOBJ_PLUGIN, i) for i in range(m0.nplugin)]
+    assert "thread" not in names and m0.nplugin == screwsim.build_scene().model.nplugin - 1
