@@ -53,7 +53,7 @@ struct PieceCollector {
   const SectionFrame* frame = nullptr;
   const double* slope = nullptr;  // screw flank slope per segment
   const double* seg_z = nullptr;  // screw vertex z (the segments' ends)
-  double scale = 0.0;             // normal = scale * mr (plain, sub); volume += mr * weight
+  double stiffness = 0.0;         // k: normal = k weight mr (plain, sub)
   double weight = 0.0;            // plain, sub: the elements' weight in phi
   // per element: area (q - o) (in {s}), area, k * volume (or mr), flank slope
   double *qx = nullptr, *qy = nullptr, *qz = nullptr, *areas = nullptr, *normal = nullptr,
@@ -71,7 +71,7 @@ struct PieceCollector {
   const unsigned char* keep_row = nullptr;  // sub: per label, refined in this interval
   // the region being accumulated
   int first_seg = -1, last_seg = -1, first_hole = 0, last_hole = 0;
-  int used_lo = 1 << 30, used_hi = -1;  // base: the labels with a gap or a contact
+  int used_lo = 1 << 30, used_hi = -1;  // base: the labels with a gap (every contact's too)
   const double* hole_z = nullptr;  // the hole profile's vertex z
   double area = 0.0, mz = 0.0, mr = 0.0;
 
@@ -109,9 +109,7 @@ struct PieceCollector {
         if (mode == kSub) keep = inside && keep_row[m];
         if (mode == kBase && inside) {
           if (!contact_row[m]) ++contact_count[m];
-          contact_row[m] = 1;
-          used_lo = std::min(used_lo, static_cast<int>(m));
-          used_hi = std::max(used_hi, static_cast<int>(m));
+          contact_row[m] = 1;  // (Gap has put m in [used_lo, used_hi]: it is a strip's)
         }
       }
       if (keep) {
@@ -130,7 +128,7 @@ struct PieceCollector {
           label[n] = static_cast<int>(m);
           section[n] = section_index;
         } else {
-          normal[n] = scale * mr;  // k * volume
+          normal[n] = stiffness * weight * mr;  // k * volume
           volume += mr * weight;
         }
         ++n;
@@ -147,9 +145,9 @@ struct PieceCollector {
 // Also writes each interval's flagged label range [lo[j], hi[j]] (hi < lo: none). Labels
 // outside [m_lo, m_hi] have neither a gap nor a contact in any section. touch: N M bytes of
 // scratch.
-[[gnu::noinline]] void RefinedIntervals(int N, int M, int m_lo, int m_hi, const double* gap,
-                                        const unsigned char* contact, unsigned char* flag,
-                                        int* lo, int* hi, unsigned char* touch) {
+void RefinedIntervals(int N, int M, int m_lo, int m_hi, const double* gap,
+                      const unsigned char* contact, unsigned char* flag, int* lo, int* hi,
+                      unsigned char* touch) {
   std::fill(flag, flag + static_cast<size_t>(N) * M, 0);
   std::fill(lo, lo + N, M);
   std::fill(hi, hi + N, -1);
@@ -509,6 +507,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   pc.slope = data->screw_slope.data();
   pc.seg_z = data->screw_z.data();
   pc.half = 0.5 * hole.pitch;
+  pc.stiffness = set.stiffness;
   const int M = data->labels;
   pc.labels = M;
   if (refining) {
@@ -527,7 +526,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     pc.contact_count = data->contact_count.data();
   } else {
     pc.mode = PieceCollector::kPlain;
-    pc.scale = set.stiffness * dphi;
     pc.weight = dphi;
     use_batch(&pc);
   }
@@ -597,13 +595,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       total += mr[i];
       if (!(m >= 0 && m < M && data->contact_count[m] >= N)) partial += mr[i];
     }
-    if (partial < kRefineShare * total) {
-      std::fill(data->flag.begin(), data->flag.end(), 0);
-      std::fill(hi, hi + N, -1);
-    } else {
-      RefinedIntervals(N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
-                       flag, lo, hi, data->touch.data());
-    }
     auto refined_side = [&](int i, bool* l, bool* r) {
       const int j = data->base_section[i], m = data->base_label[i];
       const int left = j == 0 ? N - 1 : j - 1, ml = j == 0 ? m - 2 : m;
@@ -611,16 +602,20 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       *l = in && ml >= 0 && flag[static_cast<size_t>(left) * M + ml];
       *r = in && flag[static_cast<size_t>(j) * M + m];
     };
-    // worth it only where the flagged flanks carry a good part of the load (kRefineShare)
-    double flagged = 0.0;
-    total = 0.0;
-    for (int i = 0; i < nb; ++i) {
-      bool l, r;
-      refined_side(i, &l, &r);
-      total += mr[i];
-      if (l || r) flagged += mr[i];
+    bool refine_any = !(partial < kRefineShare * total);
+    if (refine_any) {
+      RefinedIntervals(N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
+                       flag, lo, hi, data->touch.data());
+      // worth it only where the flagged flanks carry a good part of the load
+      double flagged = 0.0;
+      for (int i = 0; i < nb; ++i) {
+        bool l, r;
+        refined_side(i, &l, &r);
+        if (l || r) flagged += mr[i];
+      }
+      refine_any = !(flagged < kRefineShare * total);
     }
-    if (flagged < kRefineShare * total) {
+    if (!refine_any) {
       std::fill(data->flag.begin(), data->flag.end(), 0);
       std::fill(hi, hi + N, -1);
     }
@@ -645,7 +640,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     pc.n = 0;
     pc.volume = 0.0;
     pc.weight = dphi / K;
-    pc.scale = set.stiffness * (dphi / K);
     use_batch(&pc);
     for (int j = 0; j < N; ++j) {
       const unsigned char* row = flag + static_cast<size_t>(j) * M;
