@@ -19,6 +19,7 @@ import argparse
 import screwsim
 import screwsim.control as C
 from screwsim.skills.drive import DriveParams
+from screwsim.trial import inside_axial_band
 
 
 def main() -> None:
@@ -40,8 +41,7 @@ def main() -> None:
     for kv in kvs:
         params = DriveParams(stroke_force_gains=C.ForceGains(ki=base.ki, kv=kv))
         d = screwsim.run_trials(range(a.trials), task="drive", workers=a.workers, params=params)
-        lo, hi = d["axial_force_cruise_min_n"], d["axial_force_cruise_max_n"]
-        ok = (lo >= 4.98) & (hi <= 5.02)
+        ok = inside_axial_band(d)
         fails = d["failure"].dropna().value_counts().to_dict()
         print(f"\nstroke kv {kv:g}: {int(ok.sum())}/{len(d)} inside 5 +- 0.02 N "
               f"(seeds 0-19: {int(ok[d.seed < 20].sum())}/{int((d.seed < 20).sum())}); "

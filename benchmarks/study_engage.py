@@ -18,6 +18,7 @@ import argparse
 import screwsim
 import screwsim.control as C
 from screwsim.skills.drive import DriveParams
+from screwsim.trial import inside_axial_band
 
 
 def main() -> None:
@@ -42,7 +43,7 @@ def main() -> None:
         f = screwsim.run_trials(range(a.trials), task="fasten", workers=a.workers,
                                 drive_params=params)
         lo, hi = d["axial_force_cruise_min_n"], d["axial_force_cruise_max_n"]
-        inside = int(((lo >= 4.98) & (hi <= 5.02)).sum())
+        inside = int(inside_axial_band(d).sum())
         print(f"{kv:6g} {inside:10d}/{len(d):<5d} "
               f"{f'[{lo.median():.3f}, {hi.median():.3f}]':>19s} "
               f"{f'[{lo.min():.3f}, {hi.max():.3f}]':>17s} "

@@ -277,8 +277,10 @@ def _slide_band(m) -> str | None:
 def _torquing_band(d, lo_col="axial_force_min_n", hi_col="axial_force_max_n") -> str | None:
     if _col(d, lo_col) is None:
         return None
+    from .trial import inside_axial_band
+
     lo, hi = d[lo_col], d[hi_col]
-    inside = int(((lo >= 4.98) & (hi <= 5.02)).sum())
+    inside = int(inside_axial_band(d, lo_col, hi_col).sum())
     return (f"median [{lo.median():.3f}, {hi.median():.3f}] N; extremes "
             f"[{lo.min():.3g}, {hi.max():.3g}] N; {inside}/{len(d)} trials inside")
 

@@ -585,6 +585,17 @@ def _tangential_summary(x: np.ndarray, name: str) -> dict:
 #: Settling allowed after a stroke's acceleration before its torquing counts as steady (s).
 CRUISE_SETTLE_S = 0.2
 
+# The paper's axial band while torquing (N): 5 +- 0.02 N (paper IV-A).
+PAPER_AXIAL_BAND = (4.98, 5.02)
+
+
+def inside_axial_band(table, lo_col: str = "axial_force_cruise_min_n",
+                      hi_col: str = "axial_force_cruise_max_n"):
+    """Per row of a trial table (pandas), whether its axial force stayed inside
+    PAPER_AXIAL_BAND: by default in steady torquing, the ``axial_force_cruise_*`` columns."""
+    lo, hi = PAPER_AXIAL_BAND
+    return (table[lo_col] >= lo) & (table[hi_col] <= hi)
+
 
 def _cruise_stats(rec, windows, settle: float = CRUISE_SETTLE_S) -> dict:
     """The forces the controller saw (filtered F/T signal in the phase's frame) in steady
