@@ -168,3 +168,20 @@ def test_scene_without_thread_has_no_thread_plugin():
     m0 = screwsim.build_scene().without_thread()
     names = [mujoco.mj_id2name(m0, mujoco.mjtObj.mjOBJ_PLUGIN, i) for i in range(m0.nplugin)]
     assert "thread" not in names and m0.nplugin == screwsim.build_scene().model.nplugin - 1
+
+
+@pytest.mark.parametrize("value, message", [
+    ("2.5", "config 'refine' must be an integer"),
+    ("0", "refine must be an integer in [1, 64], got 0"),
+    ("12.5", "config 'sections' must be an integer"),
+])
+def test_thread_plugin_rejects_a_bad_sections_or_refine_naming_it(value, message):
+    """A hand-written MJCF's plugin config: no silent truncation of a fractional count."""
+    import re
+
+    xml = screwsim.build_scene().to_xml()
+    key = "sections" if "sections" in message else "refine"
+    bad = re.sub(rf'(key="{key}" value=")[^"]*"', rf"\g<1>{value}\"", xml)
+    assert bad != xml
+    with pytest.raises(ValueError, match=re.escape(message)):
+        mujoco.MjModel.from_xml_string(bad)

@@ -99,6 +99,15 @@ double number(const mjModel* m, int instance, const char* key) {
   return v;
 }
 
+// A config value that must be a whole number (no silent truncation of "2.5").
+int integer(const mjModel* m, int instance, const char* key) {
+  const double v = number(m, instance, key);
+  if (v != std::floor(v) || std::abs(v) > 1e9) {
+    throw std::invalid_argument(std::string("config '") + key + "' must be an integer");
+  }
+  return static_cast<int>(v);
+}
+
 ThreadPlugin* instance_of(const mjData* d, int instance) {
   return reinterpret_cast<ThreadPlugin*>(d->plugin_data[instance]);
 }
@@ -126,12 +135,11 @@ int thread_init(const mjModel* m, mjData* d, int instance) {
     ThreadSettings settings;
     settings.stiffness = number(m, instance, "stiffness");
     settings.friction = 0.0;  // normal forces here; friction via the frictionloss constraint
-    settings.sections = static_cast<int>(number(m, instance, "sections"));
+    settings.sections = integer(m, instance, "sections");
     {  // optional: the library's default when absent
       const char* r = mj_getPluginConfig(m, instance, "refine");
-      settings.refine = (r == nullptr || r[0] == '\0')
-                            ? thread::kDefaultRefine
-                            : static_cast<int>(number(m, instance, "refine"));
+      settings.refine = (r == nullptr || r[0] == '\0') ? thread::kDefaultRefine
+                                                        : integer(m, instance, "refine");
     }
     const double mu = number(m, instance, "friction");
     if (!(mu >= 0.0)) throw std::invalid_argument("friction must be >= 0");
