@@ -113,7 +113,9 @@ def against_reference_and_mujoco(repeats: int) -> None:
     }
     t_ref = best_time(lambda: ref.wrench(geo, m.hole, X, V, **kw), 3, 1)
     t_step, t_step_thread = bare_mj_step_times(repeats)
-    print(f"C++ wrench (batch, per call)   {t_cpp * 1e6:9.2f} us")
+    t_plain = wrench_time(ThreadModel(geo, refine=1), X, V, repeats)
+    print(f"C++ wrench (batch, per call)   {t_cpp * 1e6:9.2f} us   (refine {m.refine}; plain "
+          f"sections, refine=1: {t_plain * 1e6:.2f} us, {t_cpp / t_plain:.2f}x)")
     print(f"C++ wrench (one Python call)   {t_single * 1e6:9.2f} us")
     print(
         f"NumPy reference                {t_ref * 1e6:9.0f} us   -> C++ is {t_ref / t_cpp:.0f}x "
