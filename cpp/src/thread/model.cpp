@@ -44,8 +44,8 @@ constexpr double kRefineShare = 0.1;
 //
 // Modes: plain (refine = 1): weight dphi, normal = k dphi mr. Base (a base section when
 // refining): the element's weight waits for the refinement, normal = mr, and the hole flank
-// label under its centroid, the section, the flank's contact and every strip's penetration
-// (Gap) are recorded. Sub (a refining sub-section): only elements on the interval's refined
+// label under its centroid, the section and every strip's penetration (Gap) are recorded (the
+// flanks' contacts follow from the labels). Sub (a refining sub-section): only elements on the interval's refined
 // flanks are kept, normal = k (dphi / K) mr.
 struct PieceCollector {
   enum Mode { kPlain, kBase, kSub };
@@ -66,8 +66,6 @@ struct PieceCollector {
   long hole_first = 0;  // label of the hole profile's segment 0
   int labels = 0, section_index = 0;
   double* gap_row = nullptr;              // base: per label, the largest penetration
-  unsigned char* contact_row = nullptr;   // base: per label, an element there
-  int* contact_count = nullptr;           // base: per label, the sections with contact
   const unsigned char* keep_row = nullptr;  // sub: per label, refined in this interval
   // the region being accumulated
   int first_seg = -1, last_seg = -1, first_hole = 0, last_hole = 0;
@@ -86,11 +84,28 @@ struct PieceCollector {
     StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr);
   }
 
+  // Gap keeps the largest penetration of the current hole segment in a register and writes
+  // it when the sweep moves on (the strips of a segment come one after another): a store
+  // per strip would make the compiler reload the region's moments (a double* may alias them)
+  int gap_j = -1;
+  double gap_max = 0.0;
   [[gnu::always_inline]] void Gap(int j, double da, double db) {
     if (gap_row == nullptr) return;
-    const long m = hole_first + j + kLabelOffset;
+    const double d = std::max(da, db);
+    if (j == gap_j) {
+      gap_max = std::max(gap_max, d);
+      return;
+    }
+    FlushGap();
+    gap_j = j;
+    gap_max = d;
+  }
+  void FlushGap() {
+    if (gap_j < 0) return;
+    const long m = hole_first + gap_j + kLabelOffset;
+    gap_j = -1;
     if (m < 0 || m >= labels) return;
-    gap_row[m] = std::max(gap_row[m], std::max(da, db));
+    gap_row[m] = std::max(gap_row[m], gap_max);
     used_lo = std::min(used_lo, static_cast<int>(m));
     used_hi = std::max(used_hi, static_cast<int>(m));
   }
@@ -107,10 +122,8 @@ struct PieceCollector {
         m = hole_first + jh + kLabelOffset;
         const bool inside = m >= 0 && m < labels;
         if (mode == kSub) keep = inside && keep_row[m];
-        if (mode == kBase && inside) {
-          if (!contact_row[m]) ++contact_count[m];
-          contact_row[m] = 1;  // (Gap has put m in [used_lo, used_hi]: it is a strip's)
-        }
+        // (base: the contacts are marked from the elements' labels after the sweeps; a byte
+        // store here would make the compiler reload everything)
       }
       if (keep) {
         // the segment under the centroid: z_c = mz / area <= seg_z[seg + 1]
@@ -141,41 +154,40 @@ struct PieceCollector {
 
 // Which hole flanks each interval [phi_j, phi_j+1] integrates finely (flag[j * M + m]), from
 // the base sections' gaps and contacts: the C++ twin of
-// screwsim.reference.thread_numpy.refined_intervals (its docstring says why).
-// Also writes each interval's flagged label range [lo[j], hi[j]] (hi < lo: none). Labels
-// outside [m_lo, m_hi] have neither a gap nor a contact in any section. touch: N M bytes of
-// scratch.
-void RefinedIntervals(int N, int M, int m_lo, int m_hi, const double* gap,
-                      const unsigned char* contact, unsigned char* flag, int* lo, int* hi,
-                      unsigned char* touch) {
-  std::fill(flag, flag + static_cast<size_t>(N) * M, 0);
-  std::fill(lo, lo + N, M);
-  std::fill(hi, hi + N, -1);
-  if (m_hi < m_lo) return;
-  const double ninf = -std::numeric_limits<double>::infinity();
-  auto row = [M](int j) { return static_cast<size_t>(j) * M; };
-  // touching: m - 1, m or m + 1 in contact
-  for (int j = 0; j < N; ++j) {
-    const unsigned char* c = contact + row(j);
-    unsigned char* t = touch + row(j);
-    for (int m = 0; m < M; ++m) {
-      t[m] = c[m] | (m > 0 ? c[m - 1] : 0) | (m + 1 < M ? c[m + 1] : 0);
-    }
-  }
-  // label m of a section in [0, N), seen at the unwrapped section i: m + 2 floor(i / N)
-  auto at = [N](int m, int i, int* jj) {  // i is within a turn or two of [0, N)
+// screwsim.reference.thread_numpy.refined_intervals (its docstring says why), in two parts:
+//   runs: a flank whose contact starts or ends between two sections (its contact run);
+//   gaps: a flank clear at both ends of an interval whose extrapolated gap may close inside.
+// The gap flags mark no base element (such a flank and its neighbours are clear at both
+// sections), so whether the refinement is worth it is known after the runs; the gaps are
+// only worked out then. Each also widens the intervals' flagged label ranges [lo[j], hi[j]]
+// (hi < lo: none). Labels outside [m_lo, m_hi] have neither a gap nor a contact in any section.
+struct RefineFlags {
+  int N, M, m_lo, m_hi;
+  const double* gap;
+  const unsigned char* contact;
+  const int* count;  // per label: the sections with contact
+  unsigned char* flag;
+  int *lo, *hi;
+
+  size_t row(int j) const { return static_cast<size_t>(j) * M; }
+  // label m of a section in [0, N), seen at the unwrapped section i (a turn or two off):
+  // label m + 2 floor(i / N) of section i mod N
+  int at(int m, int i, int* jj) const {
     int w = 0;
     while (i < 0) i += N, --w;
     while (i >= N) i -= N, ++w;
     *jj = i;
     return m + 2 * w;
-  };
-  auto touching = [&](int m, int i) {
+  }
+  bool contact_at(int j, int m) const { return m >= 0 && m < M && contact[row(j) + m] != 0; }
+  // m - 1, m or m + 1 in contact at the unwrapped section i
+  bool touching(int m, int i) const {
     int jj;
     const int mm = at(m, i, &jj);
-    return mm >= 0 && mm < M && touch[row(jj) + mm] != 0;
-  };
-  auto set_flag = [&](int i, int m) {
+    if (!(mm >= 0 && mm < M)) return false;
+    return contact_at(jj, mm - 1) || contact_at(jj, mm) || contact_at(jj, mm + 1);
+  }
+  void set(int i, int m) {
     int jj;
     const int mm = at(m, i, &jj);
     unsigned char* f = flag + row(jj);
@@ -184,23 +196,47 @@ void RefinedIntervals(int N, int M, int m_lo, int m_hi, const double* gap,
       lo[jj] = std::min(lo[jj], x);
       hi[jj] = std::max(hi[jj], x);
     }
-  };
-  for (int j = 0; j < N; ++j) {
-    // the rows of sections j - 1 .. j + 2 and their label shifts relative to section j
-    const int jr = (j + 1) % N, sr = j == N - 1 ? 2 : 0;
-    const int jp = j == 0 ? N - 1 : j - 1, sp = j == 0 ? -2 : 0;
-    const int jn = (j + 2) % N, sn = j + 2 >= N ? 2 : 0;
-    const unsigned char* cl = contact + row(j);
-    const unsigned char* cr = contact + row(jr);
-    const double* gl_row = gap + row(j);
-    const double* gr_row = gap + row(jr);
-    const double* gp_row = gap + row(jp);
-    const double* gn_row = gap + row(jn);
-    for (int m = std::max(0, m_lo - 2); m <= std::min(M - 1, m_hi + 2); ++m) {
-      const int mr = m + sr;
-      const bool a = cl[m] != 0, b = mr < M && cr[mr] != 0;
-      if (a == b) {
-        if (a) continue;
+  }
+  // label m's contact changes between sections j and j + 1 (label m + 2 at section 0 when
+  // j = N - 1): refine its whole run, unless it goes more than half round
+  void Run(int j, int m) {
+    const bool a = contact_at(j, m);
+    const bool b = j == N - 1 ? contact_at(0, m + 2) : contact_at(j + 1, m);
+    if (a == b) return;
+    const int step = b ? 1 : -1, i0 = b ? j + 1 : j;
+    int run = 0;
+    while (run <= N / 2 && touching(m, i0 + step * run)) ++run;
+    if (run > N / 2) return;  // a long run: its ends are smooth enough
+    for (int k = -1; k <= run; ++k) {
+      const int i = i0 + step * k;
+      set(step == 1 ? i : i - 1, m);
+    }
+  }
+  void Runs() {
+    const int a = std::max(0, m_lo - 2), b = std::min(M - 1, m_hi + 2);
+    if (b < a) return;
+    // a change inside the turn needs a label in contact in some sections but not all
+    for (int m = a; m <= b; ++m) {
+      if (count[m] == 0 || count[m] == N) continue;
+      for (int j = 0; j + 1 < N; ++j) Run(j, m);
+    }
+    for (int m = a; m <= b; ++m) Run(N - 1, m);
+  }
+  void Gaps() {
+    const double ninf = -std::numeric_limits<double>::infinity();
+    const int a = std::max(0, m_lo - 2), b = std::min(M - 1, m_hi + 2);
+    for (int j = 0; j < N; ++j) {
+      // the rows of sections j - 1 .. j + 2 and their label shifts relative to section j
+      const int jr = (j + 1) % N, sr = j == N - 1 ? 2 : 0;
+      const int jp = j == 0 ? N - 1 : j - 1, sp = j == 0 ? -2 : 0;
+      const int jn = (j + 2) % N, sn = j + 2 >= N ? 2 : 0;
+      const double* gl_row = gap + row(j);
+      const double* gr_row = gap + row(jr);
+      const double* gp_row = gap + row(jp);
+      const double* gn_row = gap + row(jn);
+      for (int m = a; m <= b; ++m) {
+        const int mr = m + sr;
+        if (contact_at(j, m) || contact_at(jr, mr)) continue;
         // clear at both ends: a contact narrower than the spacing? (the gap extrapolated
         // from the neighbouring sections reaches zero)
         const double gl = gl_row[m], gr = mr < M ? gr_row[mr] : ninf;
@@ -213,21 +249,11 @@ void RefinedIntervals(int N, int M, int m_lo, int m_hi, const double* gap,
         if (gn > ninf) slope = std::max(slope, std::abs(gn - gr));
         if (!(std::max(gl, gr) + slope > 0.0)) continue;
         if (touching(m, j) || touching(m, j + 1)) continue;
-        set_flag(j, m);
-        continue;
-      }
-      // the contact starts or ends here: refine its whole run, unless it goes all round
-      const int step = b ? 1 : -1, i0 = b ? j + 1 : j;
-      int run = 0;
-      while (run <= N / 2 && touching(m, i0 + step * run)) ++run;
-      if (run > N / 2) continue;  // a long run: its ends are smooth enough
-      for (int k = -1; k <= run; ++k) {
-        const int i = i0 + step * k;
-        set_flag(step == 1 ? i : i - 1, m);
+        set(j, m);
       }
     }
   }
-}
+};
 
 // Sums of the forces of a batch of pieces, in {s} coordinates.
 struct ForceSums {
@@ -415,6 +441,22 @@ ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole
     cos_phi_[j] = std::cos(section_angle(j));
     sin_phi_[j] = std::sin(section_angle(j));
   }
+  hole_stride_ = MaxProfileVertices(hole);
+  const size_t total = static_cast<size_t>(settings.sections) * hole_stride_;
+  if (total <= kMaxStoredHoleVertices) {
+    hole_rho_.resize(total);
+    hole_z_.resize(total);
+    hole_k_.resize(total);
+    hole_count_.resize(settings.sections);
+    hole_first_.resize(settings.sections);
+    const double inf = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < settings.sections; ++j) {
+      const size_t o = static_cast<size_t>(j) * hole_stride_;
+      hole_count_[j] = HoleProfile(hole, HolePhase(hole, section_angle(j)), -inf, inf,
+                                   hole_rho_.data() + o, hole_z_.data() + o,
+                                   hole_k_.data() + o, &hole_first_[j]);
+    }
+  }
 }
 
 double ThreadModel::axial_free_play() const {
@@ -456,7 +498,6 @@ ThreadData::ThreadData(const ThreadModel& model) {
     gap.resize(static_cast<size_t>(N) * labels);
     contact.resize(static_cast<size_t>(N) * labels);
     flag.resize(static_cast<size_t>(N) * labels);
-    touch.resize(static_cast<size_t>(N) * labels);
     contact_count.resize(labels);
     flag_lo.resize(N);
     flag_hi.resize(N);
@@ -523,7 +564,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     std::fill(data->gap.begin(), data->gap.end(), -std::numeric_limits<double>::infinity());
     std::fill(data->contact.begin(), data->contact.end(), 0);
     std::fill(data->contact_count.begin(), data->contact_count.end(), 0);
-    pc.contact_count = data->contact_count.data();
   } else {
     pc.mode = PieceCollector::kPlain;
     pc.weight = dphi;
@@ -541,9 +581,11 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   // the base sections guess their screw phase from the previous one, turned by the spacing
   PhaseHint hint;
   bool have_hint = false;
+  const bool stored_holes = model.stores_hole_sections();
   const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
+  // stored: the base section's index when the model stores its hole profile, else -1
   auto run_section = [&](double c, double s, double lam, double z_lo, double z_hi,
-                         bool base) {
+                         bool base, int stored) {
     const SectionFrame frame =
         MakeSectionFrame(screw, X_hs, c, s, (base && have_hint) ? &hint : nullptr);
     if (base) {
@@ -555,23 +597,34 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope);
     if (ns < 2) return;
     long first = 0;
-    const int nh = HoleProfile(hole, lam, sz[0], sz[ns - 1], hr, hz, hk, &first);
+    int nh;
+    const double *h_rho = hr, *h_z = hz, *h_k = hk;
+    if (stored >= 0) {  // a base section: a window of the stored profile
+      int start = 0, n_full = 0;
+      model.hole_section(stored, &h_rho, &h_z, &h_k, &n_full, &first);
+      nh = HoleWindow(hole, lam, first, n_full, sz[0], sz[ns - 1], &start, &first);
+      h_rho += start;
+      h_z += start;
+      h_k += start;
+    } else {
+      nh = HoleProfile(hole, lam, sz[0], sz[ns - 1], hr, hz, hk, &first);
+    }
     if (nh < 2) return;
     if (pc.mode != PieceCollector::kBase && pc.n + ns + nh > data->piece_capacity) flush(&pc);
     pc.frame = &frame;
     pc.lam = lam;
     pc.hole_first = first;
-    pc.hole_z = hz;
-    SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{hr, hz, hk, nh}, pc);
+    pc.hole_z = h_z;
+    SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{h_rho, h_z, h_k, nh}, pc);
+    pc.FlushGap();
   };
   for (int j = 0; j < N; ++j) {
     if (refining) {
       pc.section_index = j;
       pc.gap_row = data->gap.data() + static_cast<size_t>(j) * M;
-      pc.contact_row = data->contact.data() + static_cast<size_t>(j) * M;
     }
     run_section(model.cos_phi(j), model.sin_phi(j), HolePhase(hole, model.section_angle(j)), 0.0,
-                hole.length, true);
+                hole.length, true, stored_holes ? j : -1);
   }
   double volume = 0.0;
   if (!refining) {
@@ -589,11 +642,22 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     // where neither the flank nor its neighbours touch): when those carry less than
     // kRefineShare of the load, the refinement would be dropped below anyway (a thread
     // loaded all round), and the flags need not be worked out.
+    // the flanks in contact: those of the elements (each a strip's, so Gap has put it in
+    // [used_lo, used_hi])
+    unsigned char* contact = data->contact.data();
+    int* count = data->contact_count.data();
+    for (int i = 0; i < nb; ++i) {
+      const int m = data->base_label[i];
+      if (!(m >= 0 && m < M)) continue;
+      unsigned char& c = contact[static_cast<size_t>(data->base_section[i]) * M + m];
+      if (!c) ++count[m];
+      c = 1;
+    }
     double total = 0.0, partial = 0.0;
     for (int i = 0; i < nb; ++i) {
       const int m = data->base_label[i];
       total += mr[i];
-      if (!(m >= 0 && m < M && data->contact_count[m] >= N)) partial += mr[i];
+      if (!(m >= 0 && m < M && count[m] >= N)) partial += mr[i];
     }
     auto refined_side = [&](int i, bool* l, bool* r) {
       const int j = data->base_section[i], m = data->base_label[i];
@@ -603,9 +667,13 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       *r = in && flag[static_cast<size_t>(j) * M + m];
     };
     bool refine_any = !(partial < kRefineShare * total);
+    std::fill(data->flag.begin(), data->flag.end(), 0);
+    std::fill(lo, lo + N, M);
+    std::fill(hi, hi + N, -1);
     if (refine_any) {
-      RefinedIntervals(N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
-                       flag, lo, hi, data->touch.data());
+      RefineFlags rf{N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
+                     data->contact_count.data(), flag, lo, hi};
+      rf.Runs();
       // worth it only where the flagged flanks carry a good part of the load
       double flagged = 0.0;
       for (int i = 0; i < nb; ++i) {
@@ -614,17 +682,27 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
         if (l || r) flagged += mr[i];
       }
       refine_any = !(flagged < kRefineShare * total);
+      if (refine_any) {
+        rf.Gaps();
+      } else {
+        std::fill(data->flag.begin(), data->flag.end(), 0);
+        std::fill(hi, hi + N, -1);
+      }
     }
-    if (!refine_any) {
-      std::fill(data->flag.begin(), data->flag.end(), 0);
-      std::fill(hi, hi + N, -1);
-    }
-    for (int i = 0; i < nb; ++i) {
-      bool l, r;
-      refined_side(i, &l, &r);
-      const double w = (l ? w_fine : w_plain) + (r ? w_fine : w_plain);
-      volume += mr[i] * w;
-      mr[i] *= set.stiffness * w;  // now k * volume
+    if (refine_any) {
+      for (int i = 0; i < nb; ++i) {
+        bool l, r;
+        refined_side(i, &l, &r);
+        const double w = (l ? w_fine : w_plain) + (r ? w_fine : w_plain);
+        volume += mr[i] * w;
+        mr[i] *= set.stiffness * w;  // now k * volume
+      }
+    } else {  // every element weighs w_plain + w_plain = dphi
+      const double w = w_plain + w_plain, kw = set.stiffness * w;
+      for (int i = 0; i < nb; ++i) {
+        volume += mr[i] * w;
+        mr[i] *= kw;
+      }
     }
     for (int b = 0; b < nb; b += data->piece_capacity) {
       const int n = std::min(data->piece_capacity, nb - b);
@@ -636,7 +714,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     // the refined intervals' sub-sections, for their flagged flanks only
     pc.mode = PieceCollector::kSub;
     pc.gap_row = nullptr;
-    pc.contact_row = nullptr;
     pc.n = 0;
     pc.volume = 0.0;
     pc.weight = dphi / K;
@@ -653,7 +730,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
         const double z_lo = lam + (lo[j] - kLabelOffset - 3) * pc.half;
         const double z_hi = lam + (hi[j] - kLabelOffset + 4) * pc.half;
         run_section(std::cos(phi), std::sin(phi), lam, std::max(0.0, z_lo),
-                    std::min(hole.length, z_hi), false);
+                    std::min(hole.length, z_hi), false, -1);
       }
     }
     flush(&pc);

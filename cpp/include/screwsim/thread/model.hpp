@@ -82,10 +82,32 @@ class ThreadModel {
   // starts where the flank gap is smallest, at the hole's minor or the screw's major radius.
   double axial_free_play() const;
 
+  // The hole's section profile at base section j over the whole depth (HoleProfile; it does
+  // not depend on the screw's pose, so it is written once here): vertices [0, n) of rho, z
+  // and the segment slopes k, first label *first. False when the profiles were not stored
+  // (more than kMaxStoredHoleVertices in all): then the caller writes them itself.
+  bool hole_section(int j, const double** rho, const double** z, const double** k, int* n,
+                    long* first) const {
+    if (hole_count_.empty()) return false;
+    const size_t o = static_cast<size_t>(j) * hole_stride_;
+    *rho = hole_rho_.data() + o;
+    *z = hole_z_.data() + o;
+    *k = hole_k_.data() + o;
+    *n = hole_count_[j];
+    *first = hole_first_[j];
+    return true;
+  }
+  bool stores_hole_sections() const { return !hole_count_.empty(); }
+  static constexpr size_t kMaxStoredHoleVertices = size_t{1} << 20;  // 24 MiB
+
  private:
   ThreadGeometry screw_, hole_;
   ThreadSettings settings_;
   std::vector<double> cos_phi_, sin_phi_;
+  int hole_stride_ = 0;
+  std::vector<double> hole_rho_, hole_z_, hole_k_;
+  std::vector<int> hole_count_;
+  std::vector<long> hole_first_;
 };
 
 // The mutable workspace for one caller (one per thread): profile buffers sized at
@@ -109,7 +131,6 @@ struct ThreadData {
   std::vector<double> gap;
   std::vector<unsigned char> contact, flag;
   std::vector<int> flag_lo, flag_hi;  // per interval: the flagged labels' index range
-  std::vector<unsigned char> touch;   // scratch: sections x labels
   std::vector<int> contact_count;     // per label: the base sections with contact
 };
 
