@@ -85,29 +85,35 @@ struct PieceCollector {
   }
 
   // Gap keeps the largest penetration of the current hole segment in a register and writes
-  // it when the sweep moves on (the strips of a segment come one after another): a store
-  // per strip would make the compiler reload the region's moments (a double* may alias them)
-  int gap_j = -1;
+  // it when the sweep moves on (the strips of a segment come one after another, and each
+  // segment once): a store per strip would make the compiler reload the region's moments (a
+  // double* may alias them). gap_seg = gap_row + hole_first + kLabelOffset, indexed by the
+  // hole segment: a base section's segments are flanks in [0, labels) (ThreadData).
+  double* gap_seg = nullptr;
+  int gap_j = -1, gap_first = -1;
   double gap_max = 0.0;
   [[gnu::always_inline]] void Gap(int j, double da, double db) {
-    if (gap_row == nullptr) return;
+    if (gap_seg == nullptr) return;
     const double d = std::max(da, db);
     if (j == gap_j) {
       gap_max = std::max(gap_max, d);
       return;
     }
-    FlushGap();
+    if (gap_j >= 0) {
+      gap_seg[gap_j] = gap_max;
+    } else {
+      gap_first = j;
+    }
     gap_j = j;
     gap_max = d;
   }
-  void FlushGap() {
-    if (gap_j < 0) return;
-    const long m = hole_first + gap_j + kLabelOffset;
-    gap_j = -1;
-    if (m < 0 || m >= labels) return;
-    gap_row[m] = std::max(gap_row[m], gap_max);
-    used_lo = std::min(used_lo, static_cast<int>(m));
-    used_hi = std::max(used_hi, static_cast<int>(m));
+  // After a section's sweep: the last segment's gap, and the labels seen.
+  void FinishGaps() {
+    if (gap_seg == nullptr || gap_j < 0) return;
+    gap_seg[gap_j] = gap_max;
+    used_lo = std::min(used_lo, static_cast<int>(hole_first + gap_first + kLabelOffset));
+    used_hi = std::max(used_hi, static_cast<int>(hole_first + gap_j + kLabelOffset));
+    gap_j = gap_first = -1;
   }
 
   void EndRegion() {
@@ -270,73 +276,119 @@ struct ForceParams {
   Vector3 v_s, w_s, o;  // twist of {s} and o = -R^T p_HoSo, in {s} coordinates
 };
 
-// Forces of the batched pieces [0, n) (model.hpp) as array expressions over the collector's
-// buffers: Eigen evaluates them in SIMD packets, so the square roots and divisions of several
-// pieces proceed at once. Everything in {s} coordinates.
-// A batch of elements: n of them from these arrays, and 12 scratch arrays of at least n.
+// A batch of elements: n of them from these arrays.
 struct PieceBatch {
-  const double *qx, *qy, *qz, *areas, *g;
-  double* normal;
-  double* const* s;
+  const double *qx, *qy, *qz, *areas, *g, *normal;
   int n;
 };
 
-void AddPieceForces(const PieceBatch& c, const ForceParams& fp, ForceSums* sums) {
-  using Eigen::ArrayXd;
-  using Map = Eigen::Map<ArrayXd>;
-  using CMap = Eigen::Map<const ArrayXd>;
-  const int n = c.n;
-  if (n == 0) return;
+// Running sums of W pieces at a time (lanes summed at the end).
+template <int W>
+struct LaneSums {
+  using P = Eigen::Array<double, W, 1>;
+  P nx = P::Zero(), ny = P::Zero(), nz = P::Zero();  // normal force
+  P fx = P::Zero(), fy = P::Zero(), fz = P::Zero();  // friction force
+  P tx = P::Zero(), ty = P::Zero(), tz = P::Zero();  // torque of both
+  P normal = P::Zero(), friction = P::Zero(), radius = P::Zero();
+};
+
+// The forces of pieces [i, i + W) (model.hpp), in one pass over W pieces at once: Eigen's
+// fixed-size packets (SSE2 or NEON for W = 2), so the square roots and divisions of two
+// pieces proceed together and nothing is stored in between. Everything in {s} coordinates.
+template <int W>
+[[gnu::always_inline]] inline void PieceForces(const PieceBatch& c, int i, const ForceParams& fp,
+                                               LaneSums<W>* acc) {
+  using P = Eigen::Array<double, W, 1>;
+  using CMap = Eigen::Map<const P>;
   const double kappa = fp.kappa;
-  const CMap g(c.g, n);
-  Map N(c.normal, n);
-  Map r(c.s[0], n), inv(c.s[1], n), nx(c.s[2], n), ny(c.s[3], n), nz(c.s[4], n);
-  Map x(c.s[9], n), y(c.s[10], n), z(c.s[11], n);
-  inv = CMap(c.areas, n).inverse();
-  x = CMap(c.qx, n) * inv + fp.o.x();
-  y = CMap(c.qy, n) * inv + fp.o.y();
-  z = CMap(c.qz, n) * inv + fp.o.z();
+  const P g = CMap(c.g + i);
+  P N = CMap(c.normal + i);
+  const P inv_area = CMap(c.areas + i).inverse();
+  const P x = CMap(c.qx + i) * inv_area + fp.o.x();
+  const P y = CMap(c.qy + i) * inv_area + fp.o.y();
+  const P z = CMap(c.qz + i) * inv_area + fp.o.z();
   // n ~ e_r + g (kappa / r) e_theta - g e_u; times r^2:
   //   n ~ (r x - g kappa y, r y + g kappa x, -g r^2),  |.|^2 = r^2 (r^2 (1 + g^2) + g^2 kappa^2)
-  r = (x.square() + y.square()).max(1e-300).sqrt();
-  inv = (r.square() * (r.square() * (1.0 + g.square()) + (kappa * g).square())).rsqrt();
-  nx = (r * x - kappa * g * y) * inv;
-  ny = (r * y + kappa * g * x) * inv;
-  nz = -g * r.square() * inv;
-  Map tx(c.s[5], n), ty(c.s[6], n), tz(c.s[7], n), vn(c.s[8], n);
-  if (fp.moving) {
-    // velocity of the screw at q relative to the hole, and its normal part (> 0: into the wall)
-    tx = fp.v_s.x() + fp.w_s.y() * z - fp.w_s.z() * y;
-    ty = fp.v_s.y() + fp.w_s.z() * x - fp.w_s.x() * z;
-    tz = fp.v_s.z() + fp.w_s.x() * y - fp.w_s.y() * x;
-    vn = tx * nx + ty * ny + tz * nz;
-    // Hunt-Crossley damping: N = k V (1 + d v_n), never pulling
-    if (fp.damping > 0.0) N = (N * (1.0 + fp.damping * vn)).max(0.0);
+  const P r = (x.square() + y.square()).max(1e-300).sqrt();
+  const P r2 = r.square(), kg = kappa * g;
+  const P inv = (r2 * (r2 * (1.0 + g.square()) + kg.square())).rsqrt();
+  const P nx = (r * x - kg * y) * inv;
+  const P ny = (r * y + kg * x) * inv;
+  const P nz = -g * r2 * inv;
+  if (!fp.moving) {
+    // normal forces -N n and their moments q x f
+    acc->nx -= N * nx;
+    acc->ny -= N * ny;
+    acc->nz -= N * nz;
+    acc->tx -= N * (y * nz - z * ny);
+    acc->ty -= N * (z * nx - x * nz);
+    acc->tz -= N * (x * ny - y * nx);
+    acc->normal += N;
+    acc->radius += N * r;
+    return;
   }
-  // normal forces -N n and their moments q x f
-  Vector3 normal(-(N * nx).sum(), -(N * ny).sum(), -(N * nz).sum());
-  Vector3 torque(-(N * (y * nz - z * ny)).sum(), -(N * (z * nx - x * nz)).sum(),
-                 -(N * (x * ny - y * nx)).sum());
-  sums->radius_moment += (N * r).sum();
-  Vector3 friction = Vector3::Zero();
-  if (fp.moving && fp.mu > 0.0) {
-    // the tangential velocity v_t and f_t = -mu N v_t / sqrt(|v_t|^2 + v_slip^2)
-    Map cf(c.s[1], n);
-    tx -= vn * nx;
-    ty -= vn * ny;
-    tz -= vn * nz;
-    vn = tx.square() + ty.square() + tz.square();  // |v_t|^2
-    cf = fp.mu * N * (vn + fp.v_slip2).rsqrt();
-    friction = Vector3(-(cf * tx).sum(), -(cf * ty).sum(), -(cf * tz).sum());
-    torque -= Vector3((cf * (y * tz - z * ty)).sum(), (cf * (z * tx - x * tz)).sum(),
-                      (cf * (x * ty - y * tx)).sum());
-    sums->friction_sum += (cf * vn.sqrt()).sum();
+  // velocity of the screw at q relative to the hole, and its normal part (> 0: into the wall)
+  P vx = fp.v_s.x() + fp.w_s.y() * z - fp.w_s.z() * y;
+  P vy = fp.v_s.y() + fp.w_s.z() * x - fp.w_s.x() * z;
+  P vz = fp.v_s.z() + fp.w_s.x() * y - fp.w_s.y() * x;
+  const P vn = vx * nx + vy * ny + vz * nz;
+  // Hunt-Crossley damping: N = k V (1 + d v_n), never pulling
+  if (fp.damping > 0.0) N = (N * (1.0 + fp.damping * vn)).max(0.0);
+  // the force: normal -N n, friction -cf v_t with the tangential velocity v_t and
+  // cf = mu N / sqrt(|v_t|^2 + v_slip^2)
+  P ex = -N * nx, ey = -N * ny, ez = -N * nz;
+  acc->nx += ex;
+  acc->ny += ey;
+  acc->nz += ez;
+  acc->normal += N;
+  acc->radius += N * r;
+  if (fp.mu > 0.0) {
+    vx -= vn * nx;
+    vy -= vn * ny;
+    vz -= vn * nz;
+    const P vt2 = vx.square() + vy.square() + vz.square();
+    const P cf = fp.mu * N * (vt2 + fp.v_slip2).rsqrt();
+    const P gx = -cf * vx, gy = -cf * vy, gz = -cf * vz;
+    acc->fx += gx;
+    acc->fy += gy;
+    acc->fz += gz;
+    acc->friction += cf * vt2.sqrt();
+    ex += gx;
+    ey += gy;
+    ez += gz;
   }
+  // their moments q x f
+  acc->tx += y * ez - z * ey;
+  acc->ty += z * ex - x * ez;
+  acc->tz += x * ey - y * ex;
+}
+
+template <int W>
+void AddLanes(const LaneSums<W>& a, ForceSums* sums) {
+  const Vector3 normal(a.nx.sum(), a.ny.sum(), a.nz.sum());
+  const Vector3 friction(a.fx.sum(), a.fy.sum(), a.fz.sum());
   sums->normal += normal;
   sums->friction += friction;
   sums->force += normal + friction;
-  sums->torque += torque;
-  sums->normal_sum += N.sum();
+  sums->torque += Vector3(a.tx.sum(), a.ty.sum(), a.tz.sum());
+  sums->normal_sum += a.normal.sum();
+  sums->friction_sum += a.friction.sum();
+  sums->radius_moment += a.radius.sum();
+}
+
+// The forces of the batched pieces [0, n), two at a time.
+void AddPieceForces(const PieceBatch& c, const ForceParams& fp, ForceSums* sums) {
+  const int n = c.n;
+  if (n == 0) return;
+  LaneSums<2> pairs;
+  int i = 0;
+  for (; i + 2 <= n; i += 2) PieceForces(c, i, fp, &pairs);
+  AddLanes(pairs, sums);
+  if (i < n) {
+    LaneSums<1> last;
+    PieceForces(c, i, fp, &last);
+    AddLanes(last, sums);
+  }
   sums->pieces += n;
 }
 
@@ -484,7 +536,6 @@ ThreadData::ThreadData(const ThreadModel& model) {
   for (auto* v : {&piece_qx, &piece_qy, &piece_qz, &piece_area, &piece_normal, &piece_slope}) {
     v->resize(piece_capacity);
   }
-  piece_scratch.resize(12 * piece_capacity);
   if (model.refine() > 1) {
     const int N = model.sections();
     base_capacity = N * (ns + nh);
@@ -527,8 +578,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   fp.moving = (fp.mu > 0.0 || fp.damping > 0.0) &&
               (fp.v_s.squaredNorm() > 0.0 || fp.w_s.squaredNorm() > 0.0);
 
-  double* scratch[12];
-  for (int k = 0; k < 12; ++k) scratch[k] = data->piece_scratch.data() + k * data->piece_capacity;
   ForceSums sums;
   // the batch buffers (plain elements, and the sub-sections' when refining)
   PieceCollector pc;
@@ -541,8 +590,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     c->g = data->piece_slope.data();
   };
   auto flush = [&](PieceCollector* c) {
-    AddPieceForces(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, scratch, c->n},
-                   fp, &sums);
+    AddPieceForces(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
     c->n = 0;
   };
   pc.slope = data->screw_slope.data();
@@ -579,6 +627,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   double* hk = data->hole_k.data();
   // one section: its profiles within [z_lo, z_hi] and the sweep; false if nothing overlaps
   // the base sections guess their screw phase from the previous one, turned by the spacing
+  const PoseTerms pose(screw, X_hs);
   PhaseHint hint;
   bool have_hint = false;
   const bool stored_holes = model.stores_hole_sections();
@@ -586,8 +635,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   // stored: the base section's index when the model stores its hole profile, else -1
   auto run_section = [&](double c, double s, double lam, double z_lo, double z_hi,
                          bool base, int stored) {
-    const SectionFrame frame =
-        MakeSectionFrame(screw, X_hs, c, s, (base && have_hint) ? &hint : nullptr);
+    const SectionFrame frame = MakeSectionFrame(pose, c, s, (base && have_hint) ? &hint : nullptr);
     if (base) {
       hint.angle = frame.psi - dphi;
       hint.cos = frame.u_x * cos_d + frame.u_y * sin_d;
@@ -615,8 +663,9 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     pc.lam = lam;
     pc.hole_first = first;
     pc.hole_z = h_z;
+    if (pc.gap_row != nullptr) pc.gap_seg = pc.gap_row + first + kLabelOffset;
     SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{h_rho, h_z, h_k, nh}, pc);
-    pc.FlushGap();
+    pc.FinishGaps();
   };
   for (int j = 0; j < N; ++j) {
     if (refining) {
@@ -708,12 +757,13 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       const int n = std::min(data->piece_capacity, nb - b);
       AddPieceForces(PieceBatch{data->base_qx.data() + b, data->base_qy.data() + b,
                                 data->base_qz.data() + b, data->base_area.data() + b,
-                                data->base_slope.data() + b, mr + b, scratch, n},
+                                data->base_slope.data() + b, mr + b, n},
                      fp, &sums);
     }
     // the refined intervals' sub-sections, for their flagged flanks only
     pc.mode = PieceCollector::kSub;
     pc.gap_row = nullptr;
+    pc.gap_seg = nullptr;
     pc.n = 0;
     pc.volume = 0.0;
     pc.weight = dphi / K;

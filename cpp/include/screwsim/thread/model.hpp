@@ -120,7 +120,6 @@ struct ThreadData {
   // flank slope
   std::vector<double> piece_qx, piece_qy, piece_qz, piece_area, piece_normal, piece_slope;
   int piece_capacity = 0;
-  std::vector<double> piece_scratch;  // 12 x piece_capacity, for the force evaluation
   // refinement (refine > 1): the base sections' elements all wait for their weights
   std::vector<double> base_qx, base_qy, base_qz, base_area, base_mr, base_slope;
   std::vector<int> base_label, base_section;

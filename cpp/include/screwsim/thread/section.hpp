@@ -65,9 +65,9 @@ struct SectionFrame {
     }
   };
   VertexMap crest, root;
-  // {s}-coordinates of a point of P_phi:  q_s = rho b + z c + o  (b = R^T e_rho, c = R^T h_z,
-  // o = -R^T t).
-  Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ(), o = Vector3::Zero();
+  // {s}-coordinates of a point of P_phi:  q_s = rho b + z c - R^T t  (b = R^T e_rho,
+  // c = R^T h_z).
+  Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ();
 };
 
 // A guess of the angle psi of the section's radial direction u in {s}, e.g. the previous
@@ -77,12 +77,124 @@ struct PhaseHint {
   double angle = 0.0, cos = 1.0, sin = 0.0;
 };
 
-// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}).
-SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
-                              double sin_phi, const PhaseHint* hint = nullptr);
+// What the frames of all sections of one screw pose share.
+struct PoseTerms {
+  double R[3][3];  // R_hs
+  double tx, ty, tz;  // p_HoSo
+  double kappa, pitch, major_radius, minor_radius;
+  PoseTerms(const ThreadGeometry& screw, const Isometry3& X_hs)
+      : tx(X_hs.translation().x()), ty(X_hs.translation().y()), tz(X_hs.translation().z()),
+        kappa(screw.lead_per_radian()), pitch(screw.pitch), major_radius(screw.major_radius),
+        minor_radius(screw.minor_radius) {
+    for (int i = 0; i < 3; ++i) {
+      for (int k = 0; k < 3; ++k) R[i][k] = X_hs.linear()(i, k);
+    }
+  }
+};
 
 // The map of the screw's section vertices of radius r (see SectionFrame).
-SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r);
+inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r) {
+  SectionFrame::VertexMap v;
+  const double den = r * f.a_up + kappa * f.a_z;
+  if (std::abs(den) > 0.1 * r) {  // else the screw axis lies in P_phi's normal direction
+    const double inv = -1.0 / den;
+    v.d0 = f.m_t * inv;
+    v.d1 = f.a_z * inv;
+  }
+  // rho = e_t + r b_u + u b_z + delta (r b_up + kappa b_z) - (r b_u / 2) delta^2, same for z
+  const double tb = r * f.b_up + kappa * f.b_z, tc = r * f.c_up + kappa * f.c_z;
+  v.rho0 = f.e_t + r * f.b_u + v.d0 * tb;
+  v.rho1 = f.b_z + v.d1 * tb;
+  v.rho2 = -0.5 * r * f.b_u;
+  v.z0 = f.t_z + r * f.c_u + v.d0 * tc;
+  v.z1 = f.c_z + v.d1 * tc;
+  v.z2 = -0.5 * r * f.c_u;
+  return v;
+}
+
+// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}).
+// With a hint (see PhaseHint) the angle psi costs a short series instead of an atan2.
+[[gnu::always_inline]] inline SectionFrame MakeSectionFrame(const PoseTerms& p, double cos_phi,
+                                                            double sin_phi,
+                                                            const PhaseHint* hint = nullptr) {
+  SectionFrame f;
+  f.cos_phi = cos_phi;
+  f.sin_phi = sin_phi;
+  // b = R^T e_rho, a = R^T m, c = R^T h_z (rows of R)
+  const double bx = cos_phi * p.R[0][0] + sin_phi * p.R[1][0];
+  const double by = cos_phi * p.R[0][1] + sin_phi * p.R[1][1];
+  const double bz = cos_phi * p.R[0][2] + sin_phi * p.R[1][2];
+  const double ax = -sin_phi * p.R[0][0] + cos_phi * p.R[1][0];
+  const double ay = -sin_phi * p.R[0][1] + cos_phi * p.R[1][1];
+  const double az = -sin_phi * p.R[0][2] + cos_phi * p.R[1][2];
+  const double cx = p.R[2][0], cy = p.R[2][1], cz = p.R[2][2];
+  f.b = Vector3(bx, by, bz);
+  f.c = Vector3(cx, cy, cz);
+  // Radial direction u of the screw's half-plane parallel to P_phi: u . a = 0, u . b > 0.
+  double ux = ay, uy = -ax;
+  double nrm = std::sqrt(ux * ux + uy * uy);
+  if (nrm < 1e-12) {  // screw axis normal to P_phi (a 90 deg tilt): any u will do
+    ux = bx;
+    uy = by;
+    nrm = std::sqrt(ux * ux + uy * uy);
+    if (nrm < 1e-12) {
+      ux = 1.0;
+      uy = 0.0;
+      nrm = 1.0;
+    }
+  }
+  const double inv_nrm = 1.0 / nrm;
+  ux *= inv_nrm;
+  uy *= inv_nrm;
+  if (bx * ux + by * uy < 0.0) {
+    ux = -ux;
+    uy = -uy;
+  }
+  const double upx = -uy, upy = ux;  // u_perp = s_z x u
+  // psi = atan2(uy, ux); near a guess, as the guess plus asin of the small cross product
+  // (a series: |x| < 0.02 leaves terms below 1e-27)
+  double psi;
+  const double cr = hint ? hint->cos * uy - hint->sin * ux : 1.0;
+  const double dt = hint ? hint->cos * ux + hint->sin * uy : -1.0;
+  if (hint && dt > 0.0 && std::abs(cr) < 0.02) {
+    const double x2 = cr * cr;
+    // |x| < 1e-4 (a screw within ~0.01 rad of the hole's axis): the x^7 term is below 1e-29
+    const double series =
+        x2 < 1e-8 ? 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40))
+                  : 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
+                    x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
+    psi = hint->angle + cr * series;
+    if (psi > kPi) psi -= kTwoPi;
+    if (psi < -kPi) psi += kTwoPi;
+  } else {
+    psi = std::atan2(uy, ux);
+  }
+  f.psi = psi;
+  f.u_x = ux;
+  f.u_y = uy;
+  double phase = p.kappa * psi;  // in [-p/2, p/2]
+  if (phase < 0.0) phase += p.pitch;
+  if (phase >= p.pitch) phase -= p.pitch;
+  f.screw_phase = phase;
+  f.m_t = -sin_phi * p.tx + cos_phi * p.ty;
+  f.e_t = cos_phi * p.tx + sin_phi * p.ty;
+  f.t_z = p.tz;
+  f.a_z = az;
+  f.a_up = ax * upx + ay * upy;
+  f.b_u = bx * ux + by * uy;
+  f.b_z = bz;
+  f.b_up = bx * upx + by * upy;
+  f.c_u = cx * ux + cy * uy;
+  f.c_z = cz;
+  f.c_up = cx * upx + cy * upy;
+  f.crest = MakeVertexMap(f, p.kappa, p.major_radius);
+  f.root = MakeVertexMap(f, p.kappa, p.minor_radius);
+  return f;
+}
+
+// The same, from the geometry and pose.
+SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
+                              double sin_phi, const PhaseHint* hint = nullptr);
 
 // The screw's section vertex for a point (r, u_ax) of its matching half-plane.
 inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_ax, double* rho,
