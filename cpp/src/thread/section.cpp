@@ -75,16 +75,21 @@ bool MakeGridRange(double phase, double h, double inv_h, double lo, double hi, d
   return true;
 }
 
-// Makes z non-decreasing and writes the segment slopes drho/dz (0 for zero-length segments).
+// Writes the segment slopes drho/dz (0 for zero-length segments), first making z
+// non-decreasing where it is not (only past ~30 deg of tilt).
 void FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
   bool sorted = true;
-  for (int i = 0; i + 1 < n; ++i) sorted &= z[i + 1] >= z[i];
-  if (!sorted) {  // only past ~30 deg of tilt
-    for (int i = 1; i < n; ++i) z[i] = std::max(z[i], z[i - 1]);
-  }
   for (int i = 0; i + 1 < n; ++i) {
     const double dz = z[i + 1] - z[i];
+    sorted &= dz >= 0.0;
     drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
+  }
+  if (!sorted) {
+    for (int i = 1; i < n; ++i) z[i] = std::max(z[i], z[i - 1]);
+    for (int i = 0; i + 1 < n; ++i) {
+      const double dz = z[i + 1] - z[i];
+      drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
+    }
   }
   drho_dz[n - 1] = 0.0;
 }

@@ -196,10 +196,15 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
 SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
                               double sin_phi, const PhaseHint* hint = nullptr);
 
-// The screw's section vertex for a point (r, u_ax) of its matching half-plane.
+// The screw's section vertex for a point (r, u_ax) of its matching half-plane (the
+// formulas of SectionFrame for one point).
 inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_ax, double* rho,
                         double* z) {
-  MakeVertexMap(f, kappa, r).Apply(u_ax, rho, z);
+  const double den = r * f.a_up + kappa * f.a_z;
+  const double delta = std::abs(den) > 0.1 * r ? -(f.m_t + u_ax * f.a_z) / den : 0.0;
+  const double rr = r * (1.0 - 0.5 * delta * delta), rd = r * delta, ua = u_ax + kappa * delta;
+  *rho = f.e_t + rr * f.b_u + rd * f.b_up + ua * f.b_z;
+  *z = f.t_z + rr * f.c_u + rd * f.c_up + ua * f.c_z;
 }
 
 // Writes the screw's section polyline with z ascending: vertices rho[i], z[i]; per segment i
