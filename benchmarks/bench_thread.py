@@ -129,7 +129,7 @@ def against_reference_and_mujoco(repeats: int) -> None:
         f"  (the default scene's mj_step, which includes one thread wrench: "
         f"{t_step_thread * 1e6:.2f} us)"
     )
-    for n in (8, 12, 16):
+    for n in sorted({8, 12, 16, 20} - {m.sections}):
         mf = ThreadModel(geo, sections=n)
         t = wrench_time(mf, X, V, repeats)
         print(

@@ -233,9 +233,9 @@ def test_default_stiffness_carries_a_clamp_load_and_holds_5_newton_without_sinki
 @pytest.mark.parametrize("angle", [0.0, 1.0, 2.5, 4.0])
 def test_lateral_offset_gives_a_restoring_lateral_force_that_grows(model, angle):
     """Beyond the lateral free play (~0.27 mm) the hole pushes the screw back. Near the onset
-    the contact arc is narrower than the section spacing (18 deg at 20 sections): plain
-    sections lean the force towards the nearest one (cos 0.66 off the offset at worst), the
-    default refinement keeps it within cos 0.96, and 400 plain sections are exact to 1 %."""
+    the contact arc is narrower than the section spacing (22.5 deg at 16 sections): plain
+    sections lean the force towards the nearest one (cos 0.69 off the offset at worst), the
+    default refinement keeps it within cos 0.97, and 400 plain sections are exact to 1 %."""
     d = np.array([math.cos(angle), math.sin(angle), 0.0])
     fine = ThreadModel(PAPER, sections=400)
     previous = 0.0
@@ -376,8 +376,8 @@ def _discretization_error(model, X, V, w_inf):
 
 
 def test_default_sections_are_within_one_percent_of_the_converged_wrench():
-    """Default sections and refinement against 2000 plain sections, in every class; the plain
-    20 sections miss 1 % at the onsets of lateral and tilt contact (the contact arcs are
+    """Default sections and refinement against 2000 plain sections, in every class; as many
+    plain sections miss 1 % at the onsets of lateral and tilt contact (the contact arcs are
     narrower than the sections' spacing), which the refinement is for."""
     m, plain = ThreadModel(PAPER), ThreadModel(PAPER, refine=1)
     poses = _discretization_poses(m, np.random.default_rng(77), per_class=15)
