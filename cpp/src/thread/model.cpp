@@ -44,9 +44,9 @@ constexpr double kRefineShare = 0.1;
 //
 // Modes: plain (refine = 1): weight dphi, normal = k dphi mr. Base (a base section when
 // refining): the element's weight waits for the refinement, normal = mr, and the hole flank
-// label under its centroid, the section and every strip's penetration (Gap) are recorded (the
-// flanks' contacts follow from the labels). Sub (a refining sub-section): only elements on the interval's refined
-// flanks are kept, normal = k (dphi / K) mr.
+// label under its centroid, the section and every strip's penetration (Gap) are recorded
+// (the flanks' contacts follow from the labels). Sub (a refining sub-section): only elements
+// on the interval's refined flanks are kept, normal = k (dphi / K) mr.
 struct PieceCollector {
   enum Mode { kPlain, kBase, kSub };
   Mode mode = kPlain;
