@@ -533,6 +533,7 @@ ThreadData::ThreadData(const ThreadModel& model) {
   // a section has fewer pieces than merged breakpoints
   // pieces of up to ~16 sections per batch (a section has fewer pieces than ns + nh)
   piece_capacity = std::max(512, ns + nh);
+  frames.resize(model.sections());
   for (auto* v : {&piece_qx, &piece_qy, &piece_qz, &piece_area, &piece_normal, &piece_slope}) {
     v->resize(piece_capacity);
   }
@@ -625,23 +626,27 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   double* hr = data->hole_rho.data();
   double* hz = data->hole_z.data();
   double* hk = data->hole_k.data();
-  // one section: its profiles within [z_lo, z_hi] and the sweep; false if nothing overlaps
-  // the base sections guess their screw phase from the previous one, turned by the spacing
+  // The base sections' frames first, all of them: they depend on each other only through the
+  // short chain of phase hints (each guesses its screw phase from the previous one, turned by
+  // the spacing), so the CPU overlaps their chains of divisions and square roots.
   const PoseTerms pose(screw, X_hs);
-  PhaseHint hint;
-  bool have_hint = false;
-  const bool stored_holes = model.stores_hole_sections();
-  const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
-  // stored: the base section's index when the model stores its hole profile, else -1
-  auto run_section = [&](double c, double s, double lam, double z_lo, double z_hi,
-                         bool base, int stored) {
-    const SectionFrame frame = MakeSectionFrame(pose, c, s, (base && have_hint) ? &hint : nullptr);
-    if (base) {
-      hint.angle = frame.psi - dphi;
-      hint.cos = frame.u_x * cos_d + frame.u_y * sin_d;
-      hint.sin = frame.u_y * cos_d - frame.u_x * sin_d;
-      have_hint = true;
+  SectionFrame* frames = data->frames.data();
+  {
+    PhaseHint hint;
+    const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
+    for (int j = 0; j < N; ++j) {
+      const SectionFrame& f = frames[j] =
+          MakeSectionFrame(pose, model.cos_phi(j), model.sin_phi(j), j > 0 ? &hint : nullptr);
+      hint.angle = f.psi - dphi;
+      hint.cos = f.u_x * cos_d + f.u_y * sin_d;
+      hint.sin = f.u_y * cos_d - f.u_x * sin_d;
     }
+  }
+  const bool stored_holes = model.stores_hole_sections();
+  // one section: its profiles within [z_lo, z_hi] and the sweep
+  // stored: the base section's index when the model stores its hole profile, else -1
+  auto run_section = [&](const SectionFrame& frame, double lam, double z_lo, double z_hi,
+                         int stored) {
     const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope);
     if (ns < 2) return;
     long first = 0;
@@ -672,8 +677,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       pc.section_index = j;
       pc.gap_row = data->gap.data() + static_cast<size_t>(j) * M;
     }
-    run_section(model.cos_phi(j), model.sin_phi(j), HolePhase(hole, model.section_angle(j)), 0.0,
-                hole.length, true, stored_holes ? j : -1);
+    run_section(frames[j], HolePhase(hole, model.section_angle(j)), 0.0, hole.length,
+                stored_holes ? j : -1);
   }
   double volume = 0.0;
   if (!refining) {
@@ -779,8 +784,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
         // the flagged flanks' z-range, padded by 1.5 pitches (a region spans less)
         const double z_lo = lam + (lo[j] - kLabelOffset - 3) * pc.half;
         const double z_hi = lam + (hi[j] - kLabelOffset + 4) * pc.half;
-        run_section(std::cos(phi), std::sin(phi), lam, std::max(0.0, z_lo),
-                    std::min(hole.length, z_hi), false, -1);
+        run_section(MakeSectionFrame(pose, std::cos(phi), std::sin(phi)), lam,
+                    std::max(0.0, z_lo), std::min(hole.length, z_hi), -1);
       }
     }
     flush(&pc);

@@ -114,6 +114,7 @@ class ThreadModel {
 // construction, so CalcThreadWrench never allocates.
 struct ThreadData {
   explicit ThreadData(const ThreadModel& model);
+  std::vector<SectionFrame> frames;  // the base sections' frames
   // section profiles: vertices, segment slopes drho/dz, screw flank slopes dr/du
   std::vector<double> screw_rho, screw_z, screw_k, screw_slope, hole_rho, hole_z, hole_k;
   // a batch of force elements (regions): area x centroid offset in {s}, area, k * volume,
