@@ -21,20 +21,17 @@ import screwsim.control as C
 from screwsim.skills.drive import DriveParams
 from screwsim.trial import inside_axial_band
 
+from _args import numbers, positive_int
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--trials", type=int, default=80)
+    ap.add_argument("--trials", type=positive_int, default=80)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--stroke-kv", default="100,150",
+    ap.add_argument("--stroke-kv", type=numbers(float), default="100,150",
                     help="strokes' axial damping values (1/s), comma-separated (100: default)")
     a = ap.parse_args()
-    if a.trials < 1:
-        ap.error(f"--trials must be >= 1, got {a.trials}")
-    try:
-        kvs = [float(x) for x in a.stroke_kv.split(",")]
-    except ValueError:
-        ap.error(f"--stroke-kv must be comma-separated numbers, got {a.stroke_kv!r}")
+    kvs = a.stroke_kv
     base = DriveParams().stroke_force_gains
     print(f"screwsim {screwsim.__version__}; task drive, seeds 0-{a.trials - 1}; strokes' "
           f"axial servo ki {base.ki:g}, default kv {base.kv:g}")

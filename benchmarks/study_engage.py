@@ -20,18 +20,17 @@ import screwsim.control as C
 from screwsim.skills.drive import DriveParams
 from screwsim.trial import inside_axial_band
 
+from _args import numbers, positive_int
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--kv", default="100,150,200,250,300",
+    ap.add_argument("--kv", type=numbers(float), default="100,150,200,250,300",
                     help="engaging turn's axial damping values (1/s), comma-separated")
-    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--trials", type=positive_int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
-    try:
-        kvs = [float(x) for x in a.kv.split(",")]
-    except ValueError:
-        ap.error(f"--kv must be comma-separated numbers, got {a.kv!r}")
+    kvs = a.kv
     default = DriveParams().engage_force_gains
     print(f"screwsim {screwsim.__version__}; engaging turn ki {default.ki:g}, default kv "
           f"{default.kv:g}; {a.trials} seeds per task")

@@ -20,6 +20,8 @@ import screwsim
 import screwsim.control as C
 from screwsim.skills.drive import DriveParams
 
+from _args import numbers
+
 
 def press_landing(seed: int, kv: float) -> tuple[str, float, float, float]:
     """(outcome, fastest fall m/s, speed before contact m/s, peak filtered axial force N)."""
@@ -42,14 +44,12 @@ def press_landing(seed: int, kv: float) -> tuple[str, float, float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", default="0,36", help="drive seeds, comma-separated")
-    ap.add_argument("--kv", default="250,100", help="press damping values (1/s), comma-separated")
+    ap.add_argument("--seeds", type=numbers(int), default="0,36",
+                    help="drive seeds, comma-separated")
+    ap.add_argument("--kv", type=numbers(float), default="250,100",
+                    help="press damping values (1/s), comma-separated")
     a = ap.parse_args()
-    try:
-        seeds = [int(x) for x in a.seeds.split(",")]
-        kvs = [float(x) for x in a.kv.split(",")]
-    except ValueError:
-        ap.error(f"--seeds and --kv must be comma-separated numbers, got {a.seeds!r}, {a.kv!r}")
+    seeds, kvs = a.seeds, a.kv
     print(f"{'kv':>5s} {'seed':>5s} {'outcome':>9s} {'fastest mm/s':>13s} "
           f"{'at contact mm/s':>16s} {'peak axial N':>13s}")
     for kv in kvs:
