@@ -692,12 +692,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     const double w_plain = 0.5 * dphi, w_fine = 0.5 * dphi / K;
     const int nb = pc.n;
     double* mr = data->base_mr.data();
-    // Only flanks in contact in fewer than N sections can be flagged (a flagged run stops
-    // where neither the flank nor its neighbours touch): when those carry less than
-    // kRefineShare of the load, the refinement would be dropped below anyway (a thread
-    // loaded all round), and the flags need not be worked out.
-    // the flanks in contact: those of the elements (each a strip's, so Gap has put it in
-    // [used_lo, used_hi])
+    // the flanks in contact: those of the elements (each a strip's, so FinishGaps has put
+    // it in [used_lo, used_hi])
     unsigned char* contact = data->contact.data();
     int* count = data->contact_count.data();
     for (int i = 0; i < nb; ++i) {
@@ -707,6 +703,10 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
       if (!c) ++count[m];
       c = 1;
     }
+    // Only flanks in contact in fewer than N sections can be flagged (a flagged run stops
+    // where neither the flank nor its neighbours touch): when those carry less than
+    // kRefineShare of the load, the refinement would be dropped below anyway (a thread
+    // loaded all round), and the flags need not be worked out.
     double total = 0.0, partial = 0.0;
     for (int i = 0; i < nb; ++i) {
       const int m = data->base_label[i];

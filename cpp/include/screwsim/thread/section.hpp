@@ -44,7 +44,6 @@ namespace screwsim::thread {
 // Everything about one section that does not depend on the vertex: the plane, the screw's
 // matching half-plane, and the affine maps of its crest and root vertices.
 struct SectionFrame {
-  double cos_phi = 1.0, sin_phi = 0.0;
   // Crest phase of the screw's matching half-plane: crests at u_ax = screw_phase + n p.
   double screw_phase = 0.0;
   // The half-plane's radial direction u = (cos psi, sin psi, 0) in {s}, psi in [-pi, pi].
@@ -118,8 +117,6 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
                                                             double sin_phi,
                                                             const PhaseHint* hint = nullptr) {
   SectionFrame f;
-  f.cos_phi = cos_phi;
-  f.sin_phi = sin_phi;
   // b = R^T e_rho, a = R^T m, c = R^T h_z (rows of R)
   const double bx = cos_phi * p.R[0][0] + sin_phi * p.R[1][0];
   const double by = cos_phi * p.R[0][1] + sin_phi * p.R[1][1];
