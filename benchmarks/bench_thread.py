@@ -179,7 +179,7 @@ def convergence(quick: bool) -> None:
     }
     default = ThreadModel(geo)
     rows = [(n, 1) for n in (4, 8, 12, 16, 20, 24, 32, 64)]
-    rows += [(n, k) for k in sorted({4, default.refine}) for n in (12, 16, 20)]
+    rows += [(n, k) for k in sorted({4, default.refine}) for n in (12, 14, 16, 20)]
     print(f"{'N':>5} {'K':>3} "
           + " ".join(f"{k + ' F':>10} {k + ' T':>10}" for k in poses)
           + "   max |dF| mN  max |dT| uN m  us/wrench")
