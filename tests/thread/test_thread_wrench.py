@@ -250,6 +250,71 @@ def test_lateral_offset_gives_a_restoring_lateral_force_that_grows(model, angle)
         assert f @ d < -0.99 * np.linalg.norm(f)
 
 
+def _root_contact_regions(model, X):
+    """The reference's regions that span a screw root holding the hole's crest (their
+    facing strips lie on both screw flanks: slope strictly between -s and s)."""
+    s = PAPER.flank_slope
+    out = []
+    for phi in np.linspace(0.0, 2 * math.pi, 90, endpoint=False):
+        sec = ref._labelled_section(model.screw, model.hole, X, phi)[0]
+        out += [r for r in sec if abs(r["slope"]) < 0.99 * s]
+    return out
+
+
+def test_a_hole_crest_in_the_screw_root_pushes_on_both_flanks_as_the_reference_does():
+    """0.28-0.32 mm off the axis the hole's crests reach into the screw's roots (radial root
+    clearance 0.27 mm): such a region presses on both screw flanks, its slope is their mean
+    weighted by the facing strips' volume and its force the sum of both flanks' (shorter than
+    k V). C++ = reference to 1e-9 on these poses, and they do reach that case."""
+    model = ThreadModel(PAPER, friction=0.2)
+    rng = np.random.default_rng(31)
+    mixed = 0
+    for offset in (0.28e-3, 0.30e-3, 0.32e-3):
+        a = rng.uniform(0, 2 * math.pi)
+        X = model.centred_pose(rng.uniform(6, 14), axial_offset=rng.uniform(-2e-5, 2e-5))
+        X[:2, 3] += offset * np.array([math.cos(a), math.sin(a)])
+        V = random_twist(rng)
+        mixed += len(_root_contact_regions(model, X))
+        w = model.wrench(X, V)
+        w_ref, _ = ref.wrench(
+            model.screw, model.hole, X, V, stiffness=model.stiffness, friction=model.friction,
+            slip_velocity=model.slip_velocity, sections=model.sections, refine=model.refine,
+        )
+        np.testing.assert_allclose(w[:3], w_ref[:3], rtol=0, atol=1e-9 * np.linalg.norm(w_ref[:3]))
+        np.testing.assert_allclose(w[3:], w_ref[3:], rtol=0, atol=1e-9 * np.linalg.norm(w_ref[3:]))
+    assert mixed > 0
+
+
+def test_lateral_contact_is_continuous_along_the_offset_direction(model):
+    """No jumps when the lateral offset turns round the axis at 0.3 mm (the hole's crests in
+    the screw's roots): with one normal per region from the screw segment under its centroid
+    (the paper's rule) the axial force of a region flips sign when its centroid crosses the
+    root, and the wrench jumped by ~80 times its typical step; the facing-weighted slope
+    moves continuously between the flanks."""
+    n = 400
+    W = []
+    for a in np.linspace(0.0, 0.5, n):
+        X = model.centred_pose(11.0)
+        X[:2, 3] += 0.3e-3 * np.array([math.cos(a), math.sin(a)])
+        W.append(model.wrench(X))
+    steps = np.linalg.norm(np.diff(np.array(W)[:, :3], axis=0), axis=1)
+    assert steps.max() < 4 * np.median(steps)
+
+
+def test_lateral_contact_converges_with_the_sections():
+    """A continuous integrand: 1024 plain sections are within 0.1 % of 4096 at lateral
+    contact (the paper's one-normal rule left 0.2-1 % there, converging only as 1 / N)."""
+    rng = np.random.default_rng(8)
+    coarse, fine = ThreadModel(PAPER, sections=1024, refine=1), ThreadModel(PAPER, sections=4096, refine=1)
+    for _ in range(4):
+        a = rng.uniform(0, 2 * math.pi)
+        X = coarse.centred_pose(rng.uniform(8, 14), axial_offset=rng.uniform(-2e-5, 2e-5))
+        X[:2, 3] += rng.uniform(0.28e-3, 0.32e-3) * np.array([math.cos(a), math.sin(a)])
+        V = screw_motion_twist(PAPER, 1.0)
+        w0, w1 = coarse.wrench(X, V), fine.wrench(X, V)
+        assert np.linalg.norm(w0[:3] - w1[:3]) < 1e-3 * max(np.linalg.norm(w1[:3]), 1.0)
+
+
 @pytest.mark.parametrize("angle", [0.0, 2.0, 4.5])
 def test_tilt_gives_a_restoring_moment_that_grows(model, angle):
     axis = np.array([math.cos(angle), math.sin(angle), 0.0])

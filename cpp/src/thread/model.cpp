@@ -39,7 +39,10 @@ constexpr double kRefineShare = 0.1;
 
 // Turns each penetration region into one force element (paper III-A): its centroid q in {s}
 // coordinates (stored as area (q - o), o = -R^T p_HoSo being the same for every section), its
-// area, k * volume, and the flank slope of the screw segment under the centroid. The elements
+// area, k * volume, and its flank slope: the mean of the screw's slopes over the region's
+// facing strips (screw and hole flank of one orientation) weighted by their int rho dA, or
+// without such a strip the slope under the centroid (screwsim.reference.thread_numpy.
+// penetration says why). The elements
 // of many sections are batched, then evaluated by AddPieceForces.
 //
 // Modes: plain (refine = 1): weight dphi, normal = k dphi mr. Base (a base section when
@@ -53,6 +56,8 @@ struct PieceCollector {
   const SectionFrame* frame = nullptr;
   const double* slope = nullptr;  // screw flank slope per segment
   const double* seg_z = nullptr;  // screw vertex z (the segments' ends)
+  const double* screw_k = nullptr;  // drho/dz of the screw's and the hole's segments
+  const double* hole_k = nullptr;
   double stiffness = 0.0;         // k: normal = k weight mr (plain, sub)
   double weight = 0.0;            // plain, sub: the elements' weight in phi
   // per element: area (q - o) (in {s}), area, k * volume (or mr), flank slope
@@ -71,7 +76,8 @@ struct PieceCollector {
   int first_seg = -1, last_seg = -1, first_hole = 0, last_hole = 0;
   int used_lo = 1 << 30, used_hi = -1;  // base: the labels with a gap (every contact's too)
   const double* hole_z = nullptr;  // the hole profile's vertex z
-  double area = 0.0, mz = 0.0, mr = 0.0;
+  // fmr, gmr: the facing strips' sum of mr, and of slope x mr
+  double area = 0.0, mz = 0.0, mr = 0.0, fmr = 0.0, gmr = 0.0;
 
   [[gnu::always_inline]] void Strip(int i, int jh, double za, double zb, double rsa,
                                     double rsb, double rha, double rhb) {
@@ -81,7 +87,11 @@ struct PieceCollector {
     }
     last_seg = i;
     last_hole = jh;
-    StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr);
+    double dmr;
+    StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr, &dmr);
+    const double w = (screw_k[i] > 0.0) == (hole_k[jh] > 0.0) ? dmr : 0.0;
+    fmr += w;
+    gmr += slope[i] * w;
   }
 
   // Gap keeps the largest penetration of the current hole segment in a register and writes
@@ -132,16 +142,19 @@ struct PieceCollector {
         // store here would make the compiler reload everything)
       }
       if (keep) {
-        // the segment under the centroid: z_c = mz / area <= seg_z[seg + 1]
-        int seg = first_seg;
-        while (seg < last_seg && seg_z[seg + 1] * area < mz) ++seg;
         // area * (q - o) = mr b + mz c; the division waits for the vectorized pass
         const Vector3 aq = mr * frame->b + mz * frame->c;
         qx[n] = aq.x();
         qy[n] = aq.y();
         qz[n] = aq.z();
         areas[n] = area;
-        g[n] = slope[seg];
+        if (fmr > 0.0) {
+          g[n] = gmr / fmr;
+        } else {  // the segment under the centroid: z_c = mz / area <= seg_z[seg + 1]
+          int seg = first_seg;
+          while (seg < last_seg && seg_z[seg + 1] * area < mz) ++seg;
+          g[n] = slope[seg];
+        }
         if (mode == kBase) {
           normal[n] = mr;
           label[n] = static_cast<int>(m);
@@ -154,7 +167,7 @@ struct PieceCollector {
       }
     }
     first_seg = -1;
-    area = mz = mr = 0.0;
+    area = mz = mr = fmr = gmr = 0.0;
   }
 };
 
@@ -245,14 +258,17 @@ struct RefineFlags {
         if (contact_at(j, m) || contact_at(jr, mr)) continue;
         // clear at both ends: a contact narrower than the spacing? (the gap extrapolated
         // from the neighbouring sections reaches zero)
+        // (a flank that a profile's end leaves inside the interval has a gap at one end
+        // only: its trend comes from the neighbouring section on that side)
         const double gl = gl_row[m], gr = mr < M ? gr_row[mr] : ninf;
-        if (!(gl > ninf && gr > ninf)) continue;
-        double slope = std::abs(gr - gl);
+        const bool fl = gl > ninf, fr = gr > ninf;
+        if (!(fl || fr)) continue;
+        double slope = fl && fr ? std::abs(gr - gl) : 0.0;
         const int mp = m + sp, mn = m + sn;
         const double gp = (mp >= 0 && mp < M) ? gp_row[mp] : ninf;
         const double gn = (mn >= 0 && mn < M) ? gn_row[mn] : ninf;
-        if (gp > ninf) slope = std::max(slope, std::abs(gl - gp));
-        if (gn > ninf) slope = std::max(slope, std::abs(gn - gr));
+        if (fl && gp > ninf) slope = std::max(slope, std::abs(gl - gp));
+        if (fr && gn > ninf) slope = std::max(slope, std::abs(gn - gr));
         if (!(std::max(gl, gr) + slope > 0.0)) continue;
         if (touching(m, j) || touching(m, j + 1)) continue;
         set(j, m);
@@ -272,6 +288,7 @@ struct ForceSums {
 // What AddPieceForces needs besides the pieces (model.hpp).
 struct ForceParams {
   double kappa, mu, v_slip2, damping;
+  double s2, kappa2_s2;  // the screw's flank slope squared, and times kappa^2
   bool moving;  // the twist is non-zero (else there is neither friction nor damping)
   Vector3 v_s, w_s, o;  // twist of {s} and o = -R^T p_HoSo, in {s} coordinates
 };
@@ -308,44 +325,49 @@ template <int W>
   const P y = CMap(c.qy + i) * inv_area + fp.o.y();
   const P z = CMap(c.qz + i) * inv_area + fp.o.z();
   // n ~ e_r + g (kappa / r) e_theta - g e_u; times r^2:
-  //   n ~ (r x - g kappa y, r y + g kappa x, -g r^2),  |.|^2 = r^2 (r^2 (1 + g^2) + g^2 kappa^2)
+  //   m = (r x - g kappa y, r y + g kappa x, -g r^2),  |m|^2 = r^2 (r^2 (1 + g^2) + g^2 kappa^2)
+  // The normal force is N m / |m_s|, m_s the m of a slope +-s: N along the unit normal on one
+  // flank (g = +-s), and across a root (|g| < s) the sum of the parts' forces on either flank,
+  // shorter than N (the reference's scale).
   const P r = (x.square() + y.square()).max(1e-300).sqrt();
   const P r2 = r.square(), kg = kappa * g;
-  const P inv = (r2 * (r2 * (1.0 + g.square()) + kg.square())).rsqrt();
-  const P nx = (r * x - kg * y) * inv;
-  const P ny = (r * y + kg * x) * inv;
-  const P nz = -g * r2 * inv;
+  const P mx = r * x - kg * y, my = r * y + kg * x, mz = -g * r2;
+  const P inv_s = (r2 * (r2 * (1.0 + fp.s2) + fp.kappa2_s2)).rsqrt();
   if (!fp.moving) {
-    // normal forces -N n and their moments q x f
-    acc->nx -= N * nx;
-    acc->ny -= N * ny;
-    acc->nz -= N * nz;
-    acc->tx -= N * (y * nz - z * ny);
-    acc->ty -= N * (z * nx - x * nz);
-    acc->tz -= N * (x * ny - y * nx);
+    // normal forces -N m / |m_s| and their moments q x f
+    const P Nn = N * inv_s;
+    acc->nx -= Nn * mx;
+    acc->ny -= Nn * my;
+    acc->nz -= Nn * mz;
+    acc->tx -= Nn * (y * mz - z * my);
+    acc->ty -= Nn * (z * mx - x * mz);
+    acc->tz -= Nn * (x * my - y * mx);
     acc->normal += N;
     acc->radius += N * r;
     return;
   }
-  // velocity of the screw at q relative to the hole, and its normal part (> 0: into the wall)
+  const P len2 = r2 * (r2 * (1.0 + g.square()) + kg.square());  // |m|^2
+  // velocity of the screw at q relative to the hole, and its part along m
   P vx = fp.v_s.x() + fp.w_s.y() * z - fp.w_s.z() * y;
   P vy = fp.v_s.y() + fp.w_s.z() * x - fp.w_s.x() * z;
   P vz = fp.v_s.z() + fp.w_s.x() * y - fp.w_s.y() * x;
-  const P vn = vx * nx + vy * ny + vz * nz;
+  const P vm = vx * mx + vy * my + vz * mz;  // v . m = |m| v_n (v_n > 0: into the wall)
   // Hunt-Crossley damping: N = k V (1 + d v_n), never pulling
-  if (fp.damping > 0.0) N = (N * (1.0 + fp.damping * vn)).max(0.0);
-  // the force: normal -N n, friction -cf v_t with the tangential velocity v_t and
+  if (fp.damping > 0.0) N = (N * (1.0 + fp.damping * vm * len2.rsqrt())).max(0.0);
+  // the force: normal -N m / |m_s|, friction -cf v_t with the tangential velocity v_t and
   // cf = mu N / sqrt(|v_t|^2 + v_slip^2)
-  P ex = -N * nx, ey = -N * ny, ez = -N * nz;
+  const P Nn = N * inv_s;
+  P ex = -Nn * mx, ey = -Nn * my, ez = -Nn * mz;
   acc->nx += ex;
   acc->ny += ey;
   acc->nz += ez;
   acc->normal += N;
   acc->radius += N * r;
   if (fp.mu > 0.0) {
-    vx -= vn * nx;
-    vy -= vn * ny;
-    vz -= vn * nz;
+    const P c = vm / len2;  // v_t = v - (v . m) m / |m|^2
+    vx -= c * mx;
+    vy -= c * my;
+    vz -= c * mz;
     const P vt2 = vx.square() + vy.square() + vz.square();
     const P cf = fp.mu * N * (vt2 + fp.v_slip2).rsqrt();
     const P gx = -cf * vx, gy = -cf * vy, gz = -cf * vz;
@@ -573,6 +595,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   fp.mu = set.friction;
   fp.v_slip2 = set.slip_velocity * set.slip_velocity;
   fp.damping = set.damping;
+  fp.s2 = screw.flank_slope() * screw.flank_slope();
+  fp.kappa2_s2 = fp.kappa * fp.kappa * fp.s2;
   fp.v_s = R.transpose() * V_hs.head<3>();
   fp.w_s = R.transpose() * V_hs.tail<3>();
   fp.o = -(R.transpose() * X_hs.translation());
@@ -596,6 +620,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   };
   pc.slope = data->screw_slope.data();
   pc.seg_z = data->screw_z.data();
+  pc.screw_k = data->screw_k.data();
   pc.half = 0.5 * hole.pitch;
   pc.stiffness = set.stiffness;
   const int M = data->labels;
@@ -668,6 +693,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     pc.lam = lam;
     pc.hole_first = first;
     pc.hole_z = h_z;
+    pc.hole_k = h_k;
     if (pc.gap_row != nullptr) pc.gap_seg = pc.gap_row + first + kLabelOffset;
     SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{h_rho, h_z, h_k, nh}, pc);
     pc.FinishGaps();

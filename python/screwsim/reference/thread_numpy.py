@@ -103,8 +103,18 @@ def penetration(screw_prof, slopes, hole_prof):
     """The penetration regions of two section profiles.
 
     Returns a list of regions; each region is a dict with ``polygon`` ((K, 2), counter-
-    clockwise), ``area``, ``centroid`` (rho, z), ``mr`` (int rho dA) and ``slope``: the flank
-    slope dr/du of the screw segment whose z-range holds the centroid.
+    clockwise), ``area``, ``centroid`` (rho, z), ``mr`` (int rho dA) and ``slope``, the flank
+    slope dr/du (+-s) whose normal the region's force takes:
+
+    - the mean of the screw segments' slopes over the region's *facing* strips (a screw and a
+      hole flank of the same orientation, drho/dz of one sign: flank against flank), weighted
+      by their int rho dA. A region on one flank pair gets that flank's +-s; one that spans a
+      screw root holding the hole's crest (a lateral offset beyond the root clearance) lies on
+      both screw flanks and gets their weighted mean, which moves continuously between -s and
+      +s as the crest moves across the root. The other strips (a crest corner past the facing
+      flanks) press on the facing flanks and do not weigh in.
+    - a region without a facing strip (crest against crest): the slope of the screw segment
+      whose z-range holds the centroid (the paper's rule).
     """
     sz, sr = screw_prof[:, 1], screw_prof[:, 0]
     hz, hr = hole_prof[:, 1], hole_prof[:, 0]
@@ -120,10 +130,16 @@ def penetration(screw_prof, slopes, hole_prof):
     def r_hole(z):
         return np.interp(z, hz, hr)
 
+    def rising(z, r, k):  # segment k of a profile: drho/dz > 0
+        return z[k + 1] > z[k] and r[k + 1] > r[k]
+
     regions, current = [], None
     for za, zb in itertools.pairwise(zs):
         seg = int(np.searchsorted(sz, 0.5 * (za + zb), side="right")) - 1
         seg = min(max(seg, 0), len(slopes) - 1)
+        hseg = int(np.searchsorted(hz, 0.5 * (za + zb), side="right")) - 1
+        hseg = min(max(hseg, 0), len(hz) - 2)
+        facing = rising(sz, sr, seg) == rising(hz, hr, hseg)
         da, db = r_screw(za) - r_hole(za), r_screw(zb) - r_hole(zb)
         if current is not None and not da > 0:
             regions.append(current)
@@ -139,8 +155,11 @@ def penetration(screw_prof, slopes, hole_prof):
         if part[1] > part[0]:
             a, mz, mr = _strip_moments(part[0], part[1], r_screw, r_hole)
             if current is None:
-                current = {"z": [part[0]], "pieces": []}
+                current = {"z": [part[0]], "pieces": [], "facing_mr": 0.0, "facing_gmr": 0.0}
             current["z"].append(part[1])
+            if facing:
+                current["facing_mr"] += mr
+                current["facing_gmr"] += mr * slopes[seg]
             pieces = current["pieces"]
             if pieces and pieces[-1]["seg"] == seg:
                 pieces[-1]["area"] += a
@@ -168,15 +187,18 @@ def penetration(screw_prof, slopes, hole_prof):
             continue
         mr = sum(p["mr"] for p in reg["pieces"])
         centroid = np.array([mr, sum(p["mz"] for p in reg["pieces"])]) / area
-        seg = int(np.searchsorted(sz, centroid[1], side="left")) - 1
-        seg = min(max(seg, 0), len(slopes) - 1)
+        if reg["facing_mr"] > 0:
+            slope = reg["facing_gmr"] / reg["facing_mr"]
+        else:
+            seg = int(np.searchsorted(sz, centroid[1], side="left")) - 1
+            slope = slopes[min(max(seg, 0), len(slopes) - 1)]
         out.append(
             {
                 "polygon": np.vstack([top, bottom]),
                 "area": area,
                 "centroid": centroid,
                 "mr": mr,
-                "slope": slopes[seg],
+                "slope": slope,
             }
         )
     return out
@@ -278,11 +300,12 @@ def refined_intervals(gaps, contacts):
                 if touching(m, j) or touching(m, j + 1):
                     continue
                 gl, gr = gap_at(m, j), gap_at(m, j + 1)
-                if not (math.isfinite(gl) and math.isfinite(gr)):
-                    continue
-                slope = abs(gr - gl)
+                # a flank that one of the profiles' ends leaves inside the interval has a
+                # gap at one end only (the thread's first or last turn): its trend comes
+                # from the neighbouring section on that side
+                slope = abs(gr - gl) if math.isfinite(gl) and math.isfinite(gr) else 0.0
                 for x, y in ((gap_at(m, j - 1), gl), (gap_at(m, j + 2), gr)):
-                    if math.isfinite(x):
+                    if math.isfinite(x) and math.isfinite(y):
                         slope = max(slope, abs(y - x))
                 if max(gl, gr) + slope > 0.0:
                     flag(j, m)
@@ -327,6 +350,7 @@ def wrench(
     V = np.zeros(6) if V_hs is None else np.asarray(V_hs, dtype=float)
     v, w = V[:3], V[3:]
     kappa = screw.pitch / (2.0 * math.pi)
+    s2 = (2.0 * (screw.major_radius - screw.minor_radius) / screw.pitch) ** 2  # flank slope^2
     n, K = sections, refine
     dphi = 2.0 * math.pi / n
     base = [_labelled_section(screw, hole, X_hs, dphi * j) for j in range(n)]
@@ -365,11 +389,15 @@ def wrench(
         e_th = np.array([-y / r, x / r, 0.0])
         n_s = e_r + g * kappa / r * e_th - g * np.array([0.0, 0.0, 1.0])
         nrm = R @ (n_s / np.linalg.norm(n_s))  # outward flank normal, in {h}
+        # on one flank (g = +-s) the force is N along the normal; a region across a crest or
+        # root (|g| < s) gets the sum of its parts' forces on either flank, applied at its
+        # centroid: N n_s / |n_s(s)|, shorter than N
+        scale = np.linalg.norm(n_s) / math.sqrt(1.0 + s2 * (1.0 + (kappa / r) ** 2))
         N = stiffness * reg["mr"] * weight  # k * volume
         vel = v + np.cross(w, q - t)
         N = max(0.0, N * (1.0 + damping * (vel @ nrm)))  # Hunt-Crossley damping
         v_t = vel - (vel @ nrm) * nrm
-        f_n = -N * nrm
+        f_n = -N * scale * nrm
         f_t = -friction * N * v_t / math.sqrt(v_t @ v_t + slip_velocity**2)
         force += f_n + f_t
         torque += np.cross(q - t, f_n + f_t)

@@ -246,14 +246,17 @@ inline int MaxProfileVertices(const ThreadGeometry& g) {
 //   area          A   = h (d_a + d_b) / 2
 //   int z dA      M_z = h [za (2 d_a + d_b) + zb (d_a + 2 d_b)] / 6
 //   int rho dA    M_r = h [sigma_a (2 d_a + d_b) + sigma_b (d_a + 2 d_b)] / 12
+// (dmr, optional: the strip's own M_r)
 inline void StripMoments(double za, double zb, double rsa, double rsb, double rha, double rhb,
-                         double* area, double* mz, double* mr) {
+                         double* area, double* mz, double* mr, double* dmr = nullptr) {
   constexpr double kSixth = 1.0 / 6.0, kTwelfth = 1.0 / 12.0;
   const double h = zb - za, da = rsa - rha, db = rsb - rhb;
   const double wa = 2.0 * da + db, wb = da + 2.0 * db;
+  const double m_r = kTwelfth * h * ((rsa + rha) * wa + (rsb + rhb) * wb);
   *area += 0.5 * h * (da + db);
   *mz += kSixth * h * (za * wa + zb * wb);
-  *mr += kTwelfth * h * ((rsa + rha) * wa + (rsb + rhb) * wb);
+  *mr += m_r;
+  if (dmr != nullptr) *dmr = m_r;
 }
 
 // A profile as the sweep reads it: n vertices (rho, z), z ascending, segment slopes k.
