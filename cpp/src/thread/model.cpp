@@ -56,8 +56,6 @@ struct PieceCollector {
   const SectionFrame* frame = nullptr;
   const double* slope = nullptr;  // screw flank slope per segment
   const double* seg_z = nullptr;  // screw vertex z (the segments' ends)
-  const double* screw_k = nullptr;  // drho/dz of the screw's and the hole's segments
-  const double* hole_k = nullptr;
   double stiffness = 0.0;         // k: normal = k weight mr (plain, sub)
   double weight = 0.0;            // plain, sub: the elements' weight in phi
   // per element: area (q - o) (in {s}), area, k * volume (or mr), flank slope
@@ -89,7 +87,8 @@ struct PieceCollector {
     last_hole = jh;
     double dmr;
     StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr, &dmr);
-    const double w = (screw_k[i] > 0.0) == (hole_k[jh] > 0.0) ? dmr : 0.0;
+    // facing: both radii rise along the strip, or both fall (the segments' slopes' signs)
+    const double w = (rsb > rsa) == (rhb > rha) ? dmr : 0.0;
     fmr += w;
     gmr += slope[i] * w;
   }
@@ -620,7 +619,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   };
   pc.slope = data->screw_slope.data();
   pc.seg_z = data->screw_z.data();
-  pc.screw_k = data->screw_k.data();
   pc.half = 0.5 * hole.pitch;
   pc.stiffness = set.stiffness;
   const int M = data->labels;
@@ -672,7 +670,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   // stored: the base section's index when the model stores its hole profile, else -1
   auto run_section = [&](const SectionFrame& frame, double lam, double z_lo, double z_hi,
                          int stored) {
-    const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope);
+    bool strict = false;
+    const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
     if (ns < 2) return;
     long first = 0;
     int nh;
@@ -693,9 +692,14 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     pc.lam = lam;
     pc.hole_first = first;
     pc.hole_z = h_z;
-    pc.hole_k = h_k;
     if (pc.gap_row != nullptr) pc.gap_seg = pc.gap_row + first + kLabelOffset;
-    SweepPenetration(Polyline{sr, sz, sk, ns}, Polyline{h_rho, h_z, h_k, nh}, pc);
+    // (the hole's profiles are strictly increasing: grid vertices, ends strictly outside)
+    const Polyline S{sr, sz, sk, ns}, H{h_rho, h_z, h_k, nh};
+    if (strict) {
+      SweepPenetration<true>(S, H, pc);
+    } else {
+      SweepPenetration<false>(S, H, pc);
+    }
     pc.FinishGaps();
   };
   for (int j = 0; j < N; ++j) {

@@ -77,11 +77,13 @@ bool MakeGridRange(double phase, double h, double inv_h, double lo, double hi, d
 
 // Writes the segment slopes drho/dz (0 for zero-length segments), first making z
 // non-decreasing where it is not (only past ~30 deg of tilt).
-void FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
-  bool sorted = true;
+// Returns whether z is strictly increasing.
+bool FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
+  bool sorted = true, strict = true;
   for (int i = 0; i + 1 < n; ++i) {
     const double dz = z[i + 1] - z[i];
     sorted &= dz >= 0.0;
+    strict &= dz > 0.0;
     drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
   }
   if (!sorted) {
@@ -92,6 +94,7 @@ void FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
     }
   }
   drho_dz[n - 1] = 0.0;
+  return strict;
 }
 
 }  // namespace
@@ -102,7 +105,7 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
 }
 
 int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
-                 double* rho, double* z, double* drho_dz, double* slope) {
+                 double* rho, double* z, double* drho_dz, double* slope, bool* strict) {
   const double h = 0.5 * screw.pitch, L = screw.length, s = screw.flank_slope();
   const double kappa = screw.lead_per_radian();
   // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
@@ -153,7 +156,8 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
     ScrewVertex(f, kappa, ProfileRadius(screw, inv_pitch, g.u_end - phase), g.u_end, &rho[k],
                 &z[k]);
   }
-  FinishProfile(rho, z, drho_dz, n);
+  const bool is_strict = FinishProfile(rho, z, drho_dz, n);
+  if (strict != nullptr) *strict = is_strict;
   return n;
 }
 

@@ -130,16 +130,10 @@ def penetration(screw_prof, slopes, hole_prof):
     def r_hole(z):
         return np.interp(z, hz, hr)
 
-    def rising(z, r, k):  # segment k of a profile: drho/dz > 0
-        return z[k + 1] > z[k] and r[k + 1] > r[k]
-
     regions, current = [], None
     for za, zb in itertools.pairwise(zs):
         seg = int(np.searchsorted(sz, 0.5 * (za + zb), side="right")) - 1
         seg = min(max(seg, 0), len(slopes) - 1)
-        hseg = int(np.searchsorted(hz, 0.5 * (za + zb), side="right")) - 1
-        hseg = min(max(hseg, 0), len(hz) - 2)
-        facing = rising(sz, sr, seg) == rising(hz, hr, hseg)
         da, db = r_screw(za) - r_hole(za), r_screw(zb) - r_hole(zb)
         if current is not None and not da > 0:
             regions.append(current)
@@ -157,7 +151,8 @@ def penetration(screw_prof, slopes, hole_prof):
             if current is None:
                 current = {"z": [part[0]], "pieces": [], "facing_mr": 0.0, "facing_gmr": 0.0}
             current["z"].append(part[1])
-            if facing:
+            # facing: both radii rise along the strip, or both fall
+            if (r_screw(part[1]) > r_screw(part[0])) == (r_hole(part[1]) > r_hole(part[0])):
                 current["facing_mr"] += mr
                 current["facing_gmr"] += mr * slopes[seg]
             pieces = current["pieces"]

@@ -211,8 +211,9 @@ inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_
 // written (plus the vertices just outside it). z is made non-decreasing (a no-op for tilts
 // below ~30 deg; beyond that the profile is no function of z and the model is not meaningful).
 // Returns the vertex count (0 when nothing reaches the window). Capacity: MaxProfileVertices.
+// strict (optional): set to whether z is strictly increasing (no zero-length segment).
 int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
-                 double* rho, double* z, double* drho_dz, double* slope);
+                 double* rho, double* z, double* drho_dz, double* slope, bool* strict = nullptr);
 
 // Writes the hole's section polyline at angle phi (kappa phi = lead_phase in [0, p)), z
 // ascending, restricted to [max(0, z_min), min(depth, z_max)] extended to the next vertices,
@@ -267,7 +268,9 @@ struct Polyline {
   int n;
 };
 
-template <class Visitor>
+// kStrict: both profiles' z strictly increasing (no zero-length segment), which spares the
+// jumps over zero-length segments; the same strips either way.
+template <bool kStrict = false, class Visitor>
 [[gnu::always_inline]] inline void SweepPenetration(const Polyline& S, const Polyline& H,
                                                     Visitor& vis) {
   if (S.n < 2 || H.n < 2) return;
@@ -312,6 +315,12 @@ template <class Visitor>
     za = zb;
     rsa = rsb;
     rha = rhb;
+    if constexpr (kStrict) {  // (not last: neither vertex is a profile's end)
+      i += at_s;
+      j += at_h;
+      da = db;
+      continue;
+    }
     // step past the vertex at za; a zero-length (clamped) segment makes the profile jump
     if (at_s && ++i < S.n - 1 && S.z[i + 1] <= za) {
       while (i < S.n - 2 && S.z[i + 1] <= za) ++i;
