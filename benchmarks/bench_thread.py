@@ -25,6 +25,8 @@ import screwsim
 from screwsim import ThreadGeometry, ThreadModel
 from screwsim.reference import thread_numpy as ref
 
+from _args import positive_int
+
 
 def best_time(fn, repeats: int, inner: int) -> float:
     """Best wall time of ``fn`` over ``repeats`` runs of ``inner`` calls, per call (s)."""
@@ -138,7 +140,7 @@ def against_reference_and_mujoco(repeats: int) -> None:
         )
 
 
-def convergence(quick: bool) -> None:
+def convergence(quick: bool, seed: int = 0, per_class: int | None = None) -> None:
     print("\n== 3. sections: error against the converged wrench (4096 sections) ==")
     print("error = |w_N - w_inf| / max(|w_inf|, floor), floor 1 N (force) and 1 N x c1 (torque);")
     print("max over poses of each class (axially loaded; lateral contact; tilt contact);")
@@ -146,8 +148,10 @@ def convergence(quick: bool) -> None:
     geo = ThreadGeometry.paper()
     base = ThreadModel(geo, sections=4096, refine=1)
     play = base.axial_free_play
-    rng = np.random.default_rng(0)
-    per_class = 10 if quick else 40
+    rng = np.random.default_rng(seed)
+    if per_class is None:
+        per_class = 10 if quick else 40
+    print(f"{per_class} poses per class, seed {seed}")
     poses = {"axial": [], "lateral": [], "tilt": []}
     while min(len(v) for v in poses.values()) < per_class:
         turns = rng.uniform(8, 15.3)
@@ -235,7 +239,18 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--quick", action="store_true", help="fewer repeats and poses")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the convergence poses (0)")
+    ap.add_argument(
+        "--poses", type=positive_int, default=None,
+        help="convergence poses per class (default 40, --quick 10)",
+    )
+    ap.add_argument(
+        "--only-convergence", action="store_true", help="run section 3 only (with --seed/--poses)"
+    )
     args = ap.parse_args()
+    if args.only_convergence:
+        convergence(args.quick, args.seed, args.poses)
+        return
     repeats = 5 if args.quick else 25
     print(
         f"screwsim {screwsim.__version__}, mujoco {mujoco.__version__}, "
@@ -243,7 +258,7 @@ def main() -> None:
     )
     section_cost(repeats)
     against_reference_and_mujoco(repeats)
-    convergence(args.quick)
+    convergence(args.quick, args.seed, args.poses)
     stiffness_report()
 
 

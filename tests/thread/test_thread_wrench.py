@@ -233,9 +233,10 @@ def test_default_stiffness_carries_a_clamp_load_and_holds_5_newton_without_sinki
 @pytest.mark.parametrize("angle", [0.0, 1.0, 2.5, 4.0])
 def test_lateral_offset_gives_a_restoring_lateral_force_that_grows(model, angle):
     """Beyond the lateral free play (~0.27 mm) the hole pushes the screw back. Near the onset
-    the contact arc is narrower than the section spacing (22.5 deg at 16 sections): plain
-    sections lean the force towards the nearest one (cos 0.69 off the offset at worst), the
-    default refinement keeps it within cos 0.97, and 400 plain sections are exact to 1 %."""
+    the contact arc is narrower than the section spacing (30 deg at 12 sections); over 24
+    directions the default keeps the force within cos 0.998 of the offset (plain 12 sections:
+    0.997; 0.69 with the paper's one-normal rule, which flipped the axial force of the regions
+    around the roots), and 400 plain sections are exact to 1 %."""
     d = np.array([math.cos(angle), math.sin(angle), 0.0])
     fine = ThreadModel(PAPER, sections=400)
     previous = 0.0

@@ -44,8 +44,8 @@ namespace screwsim::thread {
 inline constexpr double kDefaultStiffness = 1.0e10;     // k (N/m^3), see docs/THREAD_MODEL.md
 inline constexpr double kDefaultFriction = 0.15;        // mu: lubricated steel on steel
 inline constexpr double kDefaultSlipVelocity = 1.0e-4;  // v_slip (m/s)
-inline constexpr int kDefaultSections = 16;             // N (docs/THREAD_MODEL.md)
-inline constexpr int kDefaultRefine = 4;                // K: steps per refined interval
+inline constexpr int kDefaultSections = 12;             // N (docs/THREAD_MODEL.md)
+inline constexpr int kDefaultRefine = 6;                // K: steps per refined interval
 inline constexpr double kDefaultHoleScale = 1.07;       // hole radii / screw radii (paper)
 
 struct ThreadSettings {
