@@ -93,36 +93,13 @@ struct PieceCollector {
     gmr += slope[i] * w;
   }
 
-  // Gap keeps the largest penetration of the current hole segment in a register and writes
-  // it when the sweep moves on (the strips of a segment come one after another, and each
-  // segment once): a store per strip would make the compiler reload the region's moments (a
-  // double* may alias them). gap_seg = gap_row + hole_first + kLabelOffset, indexed by the
-  // hole segment: a base section's segments are flanks in [0, labels) (ThreadData).
-  double* gap_seg = nullptr;
-  int gap_j = -1, gap_first = -1;
-  double gap_max = 0.0;
-  [[gnu::always_inline]] void Gap(int j, double da, double db) {
-    if (gap_seg == nullptr) return;
-    const double d = std::max(da, db);
-    if (j == gap_j) {
-      gap_max = std::max(gap_max, d);
-      return;
-    }
-    if (gap_j >= 0) {
-      gap_seg[gap_j] = gap_max;
-    } else {
-      gap_first = j;
-    }
-    gap_j = j;
-    gap_max = d;
-  }
-  // After a section's sweep: the last segment's gap, and the labels seen.
-  void FinishGaps() {
-    if (gap_seg == nullptr || gap_j < 0) return;
-    gap_seg[gap_j] = gap_max;
-    used_lo = std::min(used_lo, static_cast<int>(hole_first + gap_first + kLabelOffset));
-    used_hi = std::max(used_hi, static_cast<int>(hole_first + gap_j + kLabelOffset));
-    gap_j = gap_first = -1;
+  // base: after a section's sweep, which wrote its gaps (GapRecord::seg = gap_row +
+  // hole_first + kLabelOffset, indexed by the hole segment: a base section's segments are
+  // flanks in [0, labels), ThreadData), the labels it met
+  void SawGaps(const GapRecord& g) {
+    if (g.first < 0) return;
+    used_lo = std::min(used_lo, static_cast<int>(hole_first + g.first + kLabelOffset));
+    used_hi = std::max(used_hi, static_cast<int>(hole_first + g.last + kLabelOffset));
   }
 
   void EndRegion() {
@@ -135,8 +112,7 @@ struct PieceCollector {
         int jh = first_hole;
         while (jh < last_hole && hole_z[jh + 1] * area < mz) ++jh;
         m = hole_first + jh + kLabelOffset;
-        const bool inside = m >= 0 && m < labels;
-        if (mode == kSub) keep = inside && keep_row[m];
+        if (mode == kSub) keep = m >= 0 && m < labels && keep_row[m];
         // (base: the contacts are marked from the elements' labels after the sweeps; a byte
         // store here would make the compiler reload everything)
       }
@@ -433,7 +409,6 @@ struct RegionRecorder {
     StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr);
   }
 
-  void Gap(int, double, double) {}
 
   void EndRegion() {
     if (top_r.empty()) return;
@@ -692,15 +667,22 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     pc.lam = lam;
     pc.hole_first = first;
     pc.hole_z = h_z;
-    if (pc.gap_row != nullptr) pc.gap_seg = pc.gap_row + first + kLabelOffset;
+    GapRecord gaps;
+    if (pc.gap_row != nullptr) gaps.seg = pc.gap_row + first + kLabelOffset;
     // (the hole's profiles are strictly increasing: grid vertices, ends strictly outside)
     const Polyline S{sr, sz, sk, ns}, H{h_rho, h_z, h_k, nh};
-    if (strict) {
+    if (gaps.seg != nullptr) {
+      if (strict) {
+        SweepPenetration<true, true>(S, H, pc, &gaps);
+      } else {
+        SweepPenetration<false, true>(S, H, pc, &gaps);
+      }
+      pc.SawGaps(gaps);
+    } else if (strict) {
       SweepPenetration<true>(S, H, pc);
     } else {
       SweepPenetration<false>(S, H, pc);
     }
-    pc.FinishGaps();
   };
   for (int j = 0; j < N; ++j) {
     if (refining) {
@@ -722,7 +704,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     const double w_plain = 0.5 * dphi, w_fine = 0.5 * dphi / K;
     const int nb = pc.n;
     double* mr = data->base_mr.data();
-    // the flanks in contact: those of the elements (each a strip's, so FinishGaps has put
+    // the flanks in contact: those of the elements (each a strip's, so SawGaps has put
     // it in [used_lo, used_hi])
     unsigned char* contact = data->contact.data();
     int* count = data->contact_count.data();
@@ -798,7 +780,6 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     // the refined intervals' sub-sections, for their flagged flanks only
     pc.mode = PieceCollector::kSub;
     pc.gap_row = nullptr;
-    pc.gap_seg = nullptr;
     pc.n = 0;
     pc.volume = 0.0;
     pc.weight = dphi / K;

@@ -240,9 +240,10 @@ inline int MaxProfileVertices(const ThreadGeometry& g) {
 //   vis.Strip(seg, hseg, za, zb, rs_a, rs_b, rh_a, rh_b)  screw segment seg, hole segment
 //        hseg, za < zb, screw radii
 //        rs and hole radii rh at both ends, rs >= rh on the strip (equal at a crossing);
-//   vis.EndRegion()  after the last strip of a connected region;
-//   vis.Gap(j, da, db)  for every strip of the merged breakpoints, penetrating or not: hole
-//        segment j, d = rs - rh at both ends (the refinement's clearance per hole flank).
+//   vis.EndRegion()  after the last strip of a connected region.
+// With kGaps, it also writes gaps->seg[j], for every hole segment j it meets, the largest
+// d = rs - rh at the ends of the merged breakpoints' strips on that segment, penetrating or
+// not (the refinement's clearance per hole flank), and the first and last such j.
 // Strip integrals (exact for linear radii), with d = rs - rh, sigma = rs + rh, h = zb - za:
 //   area          A   = h (d_a + d_b) / 2
 //   int z dA      M_z = h [za (2 d_a + d_b) + zb (d_a + 2 d_b)] / 6
@@ -268,11 +269,16 @@ struct Polyline {
   int n;
 };
 
+struct GapRecord {
+  double* seg = nullptr;  // indexed by the hole segment
+  int first = -1, last = -1;
+};
+
 // kStrict: both profiles' z strictly increasing (no zero-length segment), which spares the
 // jumps over zero-length segments; the same strips either way.
-template <bool kStrict = false, class Visitor>
+template <bool kStrict = false, bool kGaps = false, class Visitor>
 [[gnu::always_inline]] inline void SweepPenetration(const Polyline& S, const Polyline& H,
-                                                    Visitor& vis) {
+                                                    Visitor& vis, GapRecord* gaps = nullptr) {
   if (S.n < 2 || H.n < 2) return;
   const double z_lo = std::max(S.z[0], H.z[0]);
   const double z_hi = std::min(S.z[S.n - 1], H.z[H.n - 1]);
@@ -286,6 +292,8 @@ template <bool kStrict = false, class Visitor>
   double rha = H.rho[j] + H.k[j] * (za - H.z[j]);
   double da = rsa - rha;
   bool open = false;
+  double gmax = da;  // kGaps: the largest d on hole segment j so far
+  if constexpr (kGaps) gaps->first = j;
   for (;;) {
     const double zs = S.z[i + 1], zh = H.z[j + 1];
     double zb = std::min(zs, zh);
@@ -295,7 +303,7 @@ template <bool kStrict = false, class Visitor>
     const double rsb = at_s ? S.rho[i + 1] : S.rho[i] + S.k[i] * (zb - S.z[i]);
     const double rhb = at_h ? H.rho[j + 1] : H.rho[j] + H.k[j] * (zb - H.z[j]);
     const double db = rsb - rhb;
-    vis.Gap(j, da, db);
+    if constexpr (kGaps) gmax = std::max(gmax, db);
     if (da > 0.0 || db > 0.0) {
       if (da > 0.0 && db > 0.0) {
         vis.Strip(i, j, za, zb, rsa, rsb, rha, rhb);
@@ -316,10 +324,19 @@ template <bool kStrict = false, class Visitor>
     rsa = rsb;
     rha = rhb;
     if constexpr (kStrict) {  // (not last: neither vertex is a profile's end)
+      if constexpr (kGaps) {
+        if (at_h) {
+          gaps->seg[j] = gmax;
+          gmax = db;
+        }
+      }
       i += at_s;
       j += at_h;
       da = db;
       continue;
+    }
+    if constexpr (kGaps) {
+      if (at_h) gaps->seg[j] = gmax;
     }
     // step past the vertex at za; a zero-length (clamped) segment makes the profile jump
     if (at_s && ++i < S.n - 1 && S.z[i + 1] <= za) {
@@ -331,12 +348,17 @@ template <bool kStrict = false, class Visitor>
       rha = H.rho[j];
     }
     da = rsa - rha;
+    if constexpr (kGaps) gmax = at_h ? da : std::max(gmax, da);
     if (open && !(da > 0.0)) {  // only after a jump
       vis.EndRegion();
       open = false;
     }
   }
   if (open) vis.EndRegion();
+  if constexpr (kGaps) {
+    gaps->seg[j] = gmax;
+    gaps->last = j;
+  }
 }
 
 }  // namespace screwsim::thread
