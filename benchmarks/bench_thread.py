@@ -39,6 +39,19 @@ def best_time(fn, repeats: int, inner: int) -> float:
     return best
 
 
+def interleaved_best(fns: dict, rounds: int) -> dict:
+    """Best wall time of each callable over ``rounds`` rounds that call every one of them once
+    in turn: a slow spell of the machine hits all of them alike, so their ratios hold up
+    better than those of timings taken one after another."""
+    best = dict.fromkeys(fns, math.inf)
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best
+
+
 def loaded(model: ThreadModel, turns: float, push: float = 30e-6) -> np.ndarray:
     """A concentric screw ``turns`` deep, pushed ``push`` beyond the free play into the hole."""
     return model.centred_pose(turns, axial_offset=model.axial_free_play + push)
@@ -48,35 +61,42 @@ def turning(geo: ThreadGeometry, omega: float = 1.0) -> np.ndarray:
     return np.array([0.0, 0.0, omega * geo.lead_per_radian, 0.0, 0.0, omega])
 
 
-def wrench_time(model: ThreadModel, X, V, repeats: int, batch: int = 200) -> float:
+WRENCH_BATCH = 200  # wrenches per timed call
+STEPS = 100  # mj_steps per timed call
+
+
+def wrench_batch_fn(model: ThreadModel, X, V, batch: int = WRENCH_BATCH):
+    """A callable computing ``batch`` wrenches of (X, V) in one C++ call."""
     Xs, Vs = np.repeat(X[None], batch, 0), np.repeat(V[None], batch, 0)
-    return best_time(lambda: model.wrench_batch(Xs, Vs), repeats, 1) / batch
+    return lambda: model.wrench_batch(Xs, Vs)
 
 
-def _step_time(m, d, repeats: int) -> float:
+def wrench_time(model: ThreadModel, X, V, repeats: int, batch: int = WRENCH_BATCH) -> float:
+    return best_time(wrench_batch_fn(model, X, V, batch), repeats, 1) / batch
+
+
+def step_fn(m, d):
+    """A callable running STEPS mj_steps from the same state each time."""
     mujoco.mj_forward(m, d)
     q0, v0 = d.qpos.copy(), d.qvel.copy()
 
     def run():
         d.qpos[:], d.qvel[:], d.time = q0, v0, 0.0
-        for _ in range(100):
+        for _ in range(STEPS):
             mujoco.mj_step(m, d)
 
-    return best_time(run, repeats, 1) / 100
+    return run
 
 
-def bare_mj_step_times(repeats: int) -> tuple[float, float]:
-    """One mj_step of ``build_scene()`` (s): (without the thread plugin, with it). Without:
+def bare_mj_step_fns() -> tuple:
+    """Step callables of ``build_scene()``: (without the thread plugin, with it). Without:
     the same spec with the screw's thread plugin removed, i.e. the scene's own physics (arm,
     contacts, the friction plugin), which is what the thread's cost is compared with. With:
     the default scene, whose step already includes one thread wrench (the screw centred in
     its free play, 13 turns engaged, no contact)."""
     scene = screwsim.build_scene()
     m0 = screwsim.build_scene().without_thread()
-    d0 = mujoco.MjData(m0)
-    with_thread = _step_time(scene.model, scene.data, repeats)
-    without = _step_time(m0, d0, repeats)
-    return without, with_thread
+    return step_fn(m0, mujoco.MjData(m0)), step_fn(scene.model, scene.data)
 
 
 def section_cost(repeats: int) -> None:
@@ -105,18 +125,30 @@ def against_reference_and_mujoco(repeats: int) -> None:
     geo = ThreadGeometry.paper()
     m = ThreadModel(geo)
     X, V = loaded(m, geo.turns), turning(geo)
-    t_cpp = wrench_time(m, X, V, repeats)
+    step, step_thread = bare_mj_step_fns()
+    others = sorted({8, 10, 16, 20} - {m.sections})
+    fns = {
+        "cpp": wrench_batch_fn(m, X, V),
+        "plain": wrench_batch_fn(ThreadModel(geo, refine=1), X, V),
+        "step": step,
+        "step_thread": step_thread,
+        **{n: wrench_batch_fn(ThreadModel(geo, sections=n), X, V) for n in others},
+    }
+    # every timing in one interleaved loop (see interleaved_best)
+    best = interleaved_best(fns, 4 * repeats)
+    per = {k: t / (STEPS if k in ("step", "step_thread") else WRENCH_BATCH) for k, t in best.items()}
+    t_cpp, t_plain, t_step = per["cpp"], per["plain"], per["step"]
     t_single = best_time(lambda: m.wrench(X, V), repeats, 2000)
     kw = {
         "stiffness": m.stiffness,
         "friction": m.friction,
         "slip_velocity": m.slip_velocity,
         "sections": m.sections,
+        "refine": m.refine,
     }
     t_ref = best_time(lambda: ref.wrench(geo, m.hole, X, V, **kw), 3, 1)
-    t_step, t_step_thread = bare_mj_step_times(repeats)
-    t_plain = wrench_time(ThreadModel(geo, refine=1), X, V, repeats)
-    print(f"C++ wrench (batch, per call)   {t_cpp * 1e6:9.2f} us   (refine {m.refine}; plain "
+    print(f"(best of {4 * repeats} interleaved rounds: {WRENCH_BATCH} wrenches or {STEPS} steps each)")
+    print(f"C++ wrench (batch, per call)   {t_cpp * 1e6:9.2f} us   ({m.sections} x {m.refine}; plain "
           f"sections, refine=1: {t_plain * 1e6:.2f} us, {t_cpp / t_plain:.2f}x)")
     print(f"C++ wrench (one Python call)   {t_single * 1e6:9.2f} us")
     print(
@@ -129,14 +161,12 @@ def against_reference_and_mujoco(repeats: int) -> None:
     )
     print(
         f"  (the default scene's mj_step, which includes one thread wrench: "
-        f"{t_step_thread * 1e6:.2f} us)"
+        f"{per['step_thread'] * 1e6:.2f} us)"
     )
-    for n in sorted({8, 12, 16, 20} - {m.sections}):
-        mf = ThreadModel(geo, sections=n)
-        t = wrench_time(mf, X, V, repeats)
+    for n in others:
         print(
-            f"  with sections={n:<3d}            {t * 1e6:9.2f} us   -> wrench / mj_step = "
-            f"{t / t_step:.2f}"
+            f"  with sections={n:<3d}            {per[n] * 1e6:9.2f} us   -> wrench / mj_step = "
+            f"{per[n] / t_step:.2f}"
         )
 
 
