@@ -409,7 +409,6 @@ struct RegionRecorder {
     StripMoments(za, zb, rsa, rsb, rha, rhb, &area, &mz, &mr);
   }
 
-
   void EndRegion() {
     if (top_r.empty()) return;
     if (area > 0.0) {
