@@ -455,6 +455,26 @@ def test_default_sections_are_within_one_percent_of_the_converged_wrench():
     assert worst_plain["axial"] < 0.01  # loaded all round: no refinement needed
 
 
+def test_a_contact_at_the_screw_tip_between_two_sections_is_refined():
+    """A tilt-onset pose of the convergence study (seed 0, bench_thread.py section 3): a ~15 deg
+    contact at the screw's tip lies between two of 12 sections, on a flank that the screw's
+    end leaves inside the interval, so it has a gap at one end only. The gap rule used to skip
+    such flanks, and every K left 15 mN (1.5 %); it now extrapolates from the other side."""
+    turns, a, tilt = 11.551599163113032, 1.622785915787802, 0.019873625776688306
+    X = ThreadModel(PAPER).centred_pose(turns, axial_offset=-6.931886599422491e-06)
+    X = tilted(X, [math.cos(a), math.sin(a), 0.0], tilt, [0.0, 0.0, 0.5 * turns * PAPER.pitch])
+    V = screw_motion_twist(PAPER, 0.8464823155236698)
+    w_inf = ThreadModel(PAPER, sections=4096, refine=1).wrench(X, V)
+
+    def error(sections, refine):
+        w = ThreadModel(PAPER, sections=sections, refine=refine).wrench(X, V)
+        return np.linalg.norm(w[:3] - w_inf[:3])
+
+    assert error(12, 1) > 0.01  # the plain sections miss it (20 mN of 0.07 N)
+    assert error(12, 8) < 1e-3
+    assert error(12, 6) < 3e-3
+
+
 def test_refine_one_is_the_plain_trapezoidal_rule():
     """refine=1 integrates N plain sections; with refine K, a pose whose contact runs are all
     refined equals N K plain sections (16 x 4 = 64)."""
