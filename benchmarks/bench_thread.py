@@ -1,7 +1,9 @@
 """Benchmark of the thread-interaction model (prints, never asserts).
 
-    python benchmarks/bench_thread.py            # everything, ~1 min
-    python benchmarks/bench_thread.py --quick    # fewer repeats
+    python benchmarks/bench_thread.py            # everything, ~3 min
+    python benchmarks/bench_thread.py --quick    # fewer repeats and poses
+    python benchmarks/bench_thread.py --only-convergence --seed 6 --poses 80   # section 3 on
+                                                 # other poses (THREAD_MODEL.md, seven seeds)
 
 Reports:
   1. wrench time at the default sections for 2, 8, 32, 128 engaged threads, and per thread;
@@ -9,7 +11,8 @@ Reports:
      without the thread plugin (the scene's own physics);
   3. default sections against the converged wrench (convergence study);
   4. the effective axial stiffness of the default k and the explicit-integration margin.
-Times are the best of several repeats of a C++ batch (GIL released), per wrench.
+Times are the best of several repeats of a C++ batch (GIL released), per wrench; section 2
+times the wrench batches and the bare steps interleaved (interleaved_best).
 """
 
 from __future__ import annotations
