@@ -22,6 +22,22 @@ def _loaded_pose(model, turns, push):
     return model.centred_pose(turns, axial_offset=math.copysign(play + abs(push), push))
 
 
+def _offset_pose(model, turns, offset, angle, axial_offset=0.0):
+    """A centred pose moved ``offset`` (m) off the hole's axis in the direction ``angle``."""
+    X = model.centred_pose(turns, axial_offset=axial_offset)
+    X[:2, 3] += offset * np.array([math.cos(angle), math.sin(angle)])
+    return X
+
+
+def _reference_wrench(model, X, V):
+    """The NumPy reference's wrench and by-products for ``model``'s settings."""
+    return ref.wrench(
+        model.screw, model.hole, X, V, stiffness=model.stiffness, friction=model.friction,
+        slip_velocity=model.slip_velocity, sections=model.sections, damping=model.damping,
+        refine=model.refine,
+    )
+
+
 # -- the reference ------------------------------------------------------------------------
 
 
@@ -37,18 +53,7 @@ def test_wrench_equals_the_numpy_reference(damping, refine):
         X = random_pose(model, rng, max_offset=3e-4, max_tilt=0.02, turns=(1, 15))
         V = random_twist(rng)
         d = model.wrench_details(X, V)
-        w_ref, det = ref.wrench(
-            model.screw,
-            model.hole,
-            X,
-            V,
-            stiffness=model.stiffness,
-            friction=model.friction,
-            slip_velocity=model.slip_velocity,
-            sections=model.sections,
-            damping=model.damping,
-            refine=model.refine,
-        )
+        w_ref, det = _reference_wrench(model, X, V)
         f_scale = max(np.linalg.norm(w_ref[:3]), 1e-30)
         t_scale = max(np.linalg.norm(w_ref[3:]), 1e-30)
         assert np.abs(d.wrench[:3] - w_ref[:3]).max() <= 1e-9 * f_scale
@@ -241,8 +246,7 @@ def test_lateral_offset_gives_a_restoring_lateral_force_that_grows(model, angle)
     fine = ThreadModel(PAPER, sections=400)
     previous = 0.0
     for offset in (0.29e-3, 0.30e-3, 0.32e-3, 0.34e-3):
-        X = model.centred_pose(12.3)
-        X[:3, 3] += offset * d
+        X = _offset_pose(model, 12.3, offset, angle)
         f = model.wrench(X)[:3]
         assert f @ d < -0.95 * np.linalg.norm(f)
         assert -(f @ d) > previous
@@ -272,15 +276,12 @@ def test_a_hole_crest_in_the_screw_root_pushes_on_both_flanks_as_the_reference_d
     mixed = 0
     for offset in (0.28e-3, 0.30e-3, 0.32e-3):
         a = rng.uniform(0, 2 * math.pi)
-        X = model.centred_pose(rng.uniform(6, 14), axial_offset=rng.uniform(-2e-5, 2e-5))
-        X[:2, 3] += offset * np.array([math.cos(a), math.sin(a)])
+        X = _offset_pose(model, rng.uniform(6, 14), offset, a,
+                         axial_offset=rng.uniform(-2e-5, 2e-5))
         V = random_twist(rng)
         mixed += len(_root_contact_regions(model, X))
         w = model.wrench(X, V)
-        w_ref, _ = ref.wrench(
-            model.screw, model.hole, X, V, stiffness=model.stiffness, friction=model.friction,
-            slip_velocity=model.slip_velocity, sections=model.sections, refine=model.refine,
-        )
+        w_ref, _ = _reference_wrench(model, X, V)
         np.testing.assert_allclose(w[:3], w_ref[:3], rtol=0, atol=1e-9 * np.linalg.norm(w_ref[:3]))
         np.testing.assert_allclose(w[3:], w_ref[3:], rtol=0, atol=1e-9 * np.linalg.norm(w_ref[3:]))
     assert mixed > 0
@@ -295,9 +296,7 @@ def test_lateral_contact_is_continuous_along_the_offset_direction(model):
     n = 400
     W = []
     for a in np.linspace(0.0, 0.5, n):
-        X = model.centred_pose(11.0)
-        X[:2, 3] += 0.3e-3 * np.array([math.cos(a), math.sin(a)])
-        W.append(model.wrench(X))
+        W.append(model.wrench(_offset_pose(model, 11.0, 0.3e-3, a)))
     steps = np.linalg.norm(np.diff(np.array(W)[:, :3], axis=0), axis=1)
     assert steps.max() < 4 * np.median(steps)
 
@@ -308,9 +307,8 @@ def test_lateral_contact_converges_with_the_sections():
     rng = np.random.default_rng(8)
     coarse, fine = ThreadModel(PAPER, sections=1024, refine=1), ThreadModel(PAPER, sections=4096, refine=1)
     for _ in range(4):
-        a = rng.uniform(0, 2 * math.pi)
-        X = coarse.centred_pose(rng.uniform(8, 14), axial_offset=rng.uniform(-2e-5, 2e-5))
-        X[:2, 3] += rng.uniform(0.28e-3, 0.32e-3) * np.array([math.cos(a), math.sin(a)])
+        a, turns, axial = rng.uniform(0, 2 * math.pi), rng.uniform(8, 14), rng.uniform(-2e-5, 2e-5)
+        X = _offset_pose(coarse, turns, rng.uniform(0.28e-3, 0.32e-3), a, axial_offset=axial)
         V = screw_motion_twist(PAPER, 1.0)
         w0, w1 = coarse.wrench(X, V), fine.wrench(X, V)
         assert np.linalg.norm(w0[:3] - w1[:3]) < 1e-3 * max(np.linalg.norm(w1[:3]), 1.0)

@@ -47,8 +47,8 @@ constexpr double kRefineShare = 0.1;
 //
 // Modes: plain (refine = 1): weight dphi, normal = k dphi mr. Base (a base section when
 // refining): the element's weight waits for the refinement, normal = mr, and the hole flank
-// label under its centroid, the section and every strip's penetration (Gap) are recorded
-// (the flanks' contacts follow from the labels). Sub (a refining sub-section): only elements
+// label under its centroid and the section are recorded (the flanks' contacts follow from the
+// labels; the sweep writes each hole segment's largest penetration, GapRecord). Sub (a refining sub-section): only elements
 // on the interval's refined flanks are kept, normal = k (dphi / K) mr.
 struct PieceCollector {
   enum Mode { kPlain, kBase, kSub };
@@ -150,7 +150,8 @@ struct PieceCollector {
 // the base sections' gaps and contacts: the C++ twin of
 // screwsim.reference.thread_numpy.refined_intervals (its docstring says why), in two parts:
 //   runs: a flank whose contact starts or ends between two sections (its contact run);
-//   gaps: a flank clear at both ends of an interval whose extrapolated gap may close inside.
+//   gaps: a flank clear at the ends of an interval (at one end where a profile's end leaves it
+//         inside) whose extrapolated gap may close inside.
 // The gap flags mark no base element (such a flank and its neighbours are clear at both
 // sections), so whether the refinement is worth it is known after the runs; the gaps are
 // only worked out then. Each also widens the intervals' flagged label ranges [lo[j], hi[j]]
@@ -232,9 +233,9 @@ struct RefineFlags {
         const int mr = m + sr;
         if (contact_at(j, m) || contact_at(jr, mr)) continue;
         // clear at both ends: a contact narrower than the spacing? (the gap extrapolated
-        // from the neighbouring sections reaches zero)
-        // (a flank that a profile's end leaves inside the interval has a gap at one end
-        // only: its trend comes from the neighbouring section on that side)
+        // from the neighbouring sections reaches zero; a flank that a profile's end leaves
+        // inside the interval has a gap at one end only, and its trend comes from the
+        // neighbouring section on that side)
         const double gl = gl_row[m], gr = mr < M ? gr_row[mr] : ninf;
         const bool fl = gl > ninf, fr = gr > ninf;
         if (!(fl || fr)) continue;

@@ -19,10 +19,15 @@ import numpy as np
 _GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(3)  # on [-1, 1]
 
 
+def flank_slope(thread):
+    """s = |dr/du| along a flank of the triangle wave: 2 (c1 - c2) / p."""
+    return 2.0 * (thread.major_radius - thread.minor_radius) / thread.pitch
+
+
 def profile_radius(thread, w):
     """Triangle-wave radius at axial distance ``w`` from a crest (crest c1, roots c2)."""
     w = np.asarray(w, dtype=float)
-    slope = 2.0 * (thread.major_radius - thread.minor_radius) / thread.pitch
+    slope = flank_slope(thread)
     return thread.major_radius - slope * np.abs(w - thread.pitch * np.round(w / thread.pitch))
 
 
@@ -72,7 +77,7 @@ def screw_profile(screw, X_hs, phi):
         points.append((q @ e_rho, q[2]))
     prof = np.array(points)
     # flank of each segment: falling from a crest (-s) in the first half period, else rising
-    s = 2.0 * (screw.major_radius - screw.minor_radius) / screw.pitch
+    s = flank_slope(screw)
     mid = 0.5 * (u_ax[1:] + u_ax[:-1]) - phase
     frac = (mid / screw.pitch) % 1.0
     slopes = np.where(frac < 0.5, -s, s)
@@ -345,7 +350,7 @@ def wrench(
     V = np.zeros(6) if V_hs is None else np.asarray(V_hs, dtype=float)
     v, w = V[:3], V[3:]
     kappa = screw.pitch / (2.0 * math.pi)
-    s2 = (2.0 * (screw.major_radius - screw.minor_radius) / screw.pitch) ** 2  # flank slope^2
+    s2 = flank_slope(screw) ** 2
     n, K = sections, refine
     dphi = 2.0 * math.pi / n
     base = [_labelled_section(screw, hole, X_hs, dphi * j) for j in range(n)]
