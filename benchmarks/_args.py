@@ -19,12 +19,21 @@ def numbers(kind=float):
     return parse
 
 
-def positive_int(text: str) -> int:
-    """An integer >= 1."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {n}")
-    return n
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"must be an integer >= {low}, got {text!r}") from None
+        if n < low:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {n}")
+        return n
+
+    return parse
+
+
+positive_int = _int_at_least(1)
+positive_int.__doc__ = "An integer >= 1."
+nonnegative_int = _int_at_least(0)
+nonnegative_int.__doc__ = "An integer >= 0 (e.g. a seed)."

@@ -28,7 +28,7 @@ import screwsim
 from screwsim import ThreadGeometry, ThreadModel
 from screwsim.reference import thread_numpy as ref
 
-from _args import positive_int
+from _args import nonnegative_int, positive_int
 
 
 def best_time(fn, repeats: int, inner: int) -> float:
@@ -272,7 +272,9 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--quick", action="store_true", help="fewer repeats and poses")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the convergence poses (0)")
+    ap.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of the convergence poses (0)"
+    )
     ap.add_argument(
         "--poses", type=positive_int, default=None,
         help="convergence poses per class (default 40, --quick 10)",
