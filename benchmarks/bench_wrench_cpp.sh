@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# The thread wrench timed in C++ alone (benchmarks/cpp/wrench_harness.cpp), for comparing builds
+# of the thread model (docs/THREAD_MODEL.md "Performance"); prints, never asserts.
+#
+#   bash benchmarks/bench_wrench_cpp.sh [SECTIONS [REFINE [ROUNDS]]]   # default 12 6 5
+#   CALLGRIND=1 bash benchmarks/bench_wrench_cpp.sh 12 6               # instructions per wrench
+#
+# Per thread count: the best time per wrench over ROUNDS runs of the harness (each the best of
+# 400 batches), and the spread of the cost per thread over 2 / 8 / 32 / 128 threads as
+# bench_thread.py prints it. Needs g++, Eigen (the cmeel-eigen wheel the build uses, or
+# /usr/include/eigen3) and the mujoco wheel's headers; CALLGRIND=1 needs valgrind.
+set -euo pipefail
+SECTIONS=${1:-12}
+REFINE=${2:-6}
+ROUNDS=${3:-5}
+for arg in SECTIONS REFINE ROUNDS; do
+  if ! [[ ${!arg} =~ ^[0-9]+$ ]] || [ "${!arg}" -lt 1 ]; then
+    echo "bench_wrench_cpp.sh: $arg must be an integer >= 1, got '${!arg}'" >&2
+    exit 2
+  fi
+done
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+PY=${PYTHON:-python}
+EIGEN=$("$PY" - <<'PYEOF'
+import os, sys
+for p in sys.path:
+    d = os.path.join(p, "cmeel.prefix", "include", "eigen3")
+    if os.path.isdir(d):
+        print(d)
+        break
+else:
+    print("/usr/include/eigen3")
+PYEOF
+)
+MUJOCO_INC=$("$PY" -c "import mujoco, os; print(os.path.dirname(mujoco.HEADERS_DIR))")
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+BIN=$TMP/wrench_harness
+g++ -O3 -std=c++17 -DEIGEN_MPL2_ONLY -I "$ROOT/cpp/include" -I "$EIGEN" -I "$MUJOCO_INC" \
+  "$ROOT/benchmarks/cpp/wrench_harness.cpp" "$ROOT"/cpp/src/thread/*.cpp -o "$BIN"
+"$BIN" 1 1 "$SECTIONS" "$REFINE" >/dev/null  # the model's own checks (sections, refine)
+echo "thread wrench in C++, $SECTIONS sections x refine $REFINE (best of $ROUNDS runs):"
+if [ "${CALLGRIND:-0}" = 1 ]; then
+  for n in 1 2 16 128; do
+    out=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" "$n" 5 "$SECTIONS" \
+      "$REFINE" 2>&1 | awk '/refs:/ {gsub(",", "", $4); print $4}')
+    # 400 batches x 5 calls; includes the process start-up (~1 M instructions)
+    echo "$n threads: $((out / 2000)) instructions per wrench"
+  done
+  exit 0
+fi
+for n in 1 2 8 16 32 128; do
+  best=1e9
+  for _ in $(seq "$ROUNDS"); do
+    t=$("$BIN" "$n" $((400 / n + 5)) "$SECTIONS" "$REFINE" | awk '{print $3}')
+    best=$(echo "$t $best" | awk '{print ($1 < $2) ? $1 : $2}')
+  done
+  echo "$n $best"
+done | awk '{pt = $2 / $1 * 1000; printf "%4d threads %8.3f us %7.1f ns/thread\n", $1, $2, pt
+  if ($1 == 2 || $1 == 8 || $1 == 32 || $1 == 128) { s += pt; c++; if (pt > mx) mx = pt
+    if (mn == 0 || pt < mn) mn = pt } }
+  END { m = s / c; printf "cost per thread over 2..128: mean %.0f ns, spread +-%.0f %%\n", m,
+    (mx - mn) / 2 / m * 100 }'
