@@ -7,7 +7,8 @@
 #
 # Per thread count: the best time per wrench over ROUNDS runs of the harness (each the best of
 # 400 batches), and the spread of the cost per thread over 2 / 8 / 32 / 128 threads as
-# bench_thread.py prints it. Needs g++, Eigen (the cmeel-eigen wheel the build uses, or
+# bench_thread.py prints it. Needs g++, Eigen (the cmeel-eigen wheel the build uses, which
+# `pip install .` does not leave installed: `pip install cmeel-eigen==3.4.1`, or
 # /usr/include/eigen3) and the mujoco wheel's headers; CALLGRIND=1 needs valgrind.
 set -euo pipefail
 SECTIONS=${1:-12}
@@ -32,6 +33,12 @@ else:
     print("/usr/include/eigen3")
 PYEOF
 )
+if [ ! -f "$EIGEN/Eigen/Core" ]; then
+  echo "bench_wrench_cpp.sh: Eigen not found (looked in $EIGEN); it is only a build" \
+    "requirement of the package: pip install cmeel-eigen==3.4.1 (as pyproject.toml)" \
+    "or apt-get install libeigen3-dev" >&2
+  exit 2
+fi
 MUJOCO_INC=$("$PY" -c "import mujoco, os; print(os.path.dirname(mujoco.HEADERS_DIR))")
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
