@@ -28,7 +28,7 @@ import screwsim
 from screwsim import ThreadGeometry, ThreadModel
 from screwsim.reference import thread_numpy as ref
 
-from _args import nonnegative_int, positive_int
+from _args import nonnegative_int, positive_int, section_configs
 
 
 def best_time(fn, repeats: int, inner: int) -> float:
@@ -173,7 +173,10 @@ def against_reference_and_mujoco(repeats: int) -> None:
         )
 
 
-def convergence(quick: bool, seed: int = 0, per_class: int | None = None) -> None:
+def convergence(
+    quick: bool, seed: int = 0, per_class: int | None = None, configs: list | None = None
+) -> None:
+    """Section 3; ``configs``: the (sections, refine) rows to print (default: the standard set)."""
     print("\n== 3. sections: error against the converged wrench (4096 sections) ==")
     print("error = |w_N - w_inf| / max(|w_inf|, floor), floor 1 N (force) and 1 N x c1 (torque);")
     print("max over poses of each class (axially loaded; lateral contact; tilt contact);")
@@ -215,8 +218,11 @@ def convergence(quick: bool, seed: int = 0, per_class: int | None = None) -> Non
         for k, v in poses.items()
     }
     default = ThreadModel(geo)
-    rows = [(n, 1) for n in (4, 8, 12, 16, 20, 24, 32, 64)]
-    rows += [(n, k) for k in sorted({4, default.refine}) for n in (12, 14, 16, 20)]
+    if configs:
+        rows = list(configs)
+    else:
+        rows = [(n, 1) for n in (4, 8, 12, 16, 20, 24, 32, 64)]
+        rows += [(n, k) for k in sorted({4, default.refine}) for n in (10, 12, 14, 16, 20)]
     print(f"{'N':>5} {'K':>3} "
           + " ".join(f"{k + ' F':>10} {k + ' T':>10}" for k in poses)
           + "   max |dF| mN  max |dT| uN m  us/wrench")
@@ -280,11 +286,16 @@ def main() -> None:
         help="convergence poses per class (default 40, --quick 10)",
     )
     ap.add_argument(
-        "--only-convergence", action="store_true", help="run section 3 only (with --seed/--poses)"
+        "--only-convergence", action="store_true",
+        help="run section 3 only (with --seed/--poses/--configs)",
+    )
+    ap.add_argument(
+        "--configs", type=section_configs, default=None,
+        help="section 3's rows as SECTIONSxREFINE pairs, e.g. 10x8,12x6 (default: a standard set)",
     )
     args = ap.parse_args()
     if args.only_convergence:
-        convergence(args.quick, args.seed, args.poses)
+        convergence(args.quick, args.seed, args.poses, args.configs)
         return
     repeats = 5 if args.quick else 25
     print(
@@ -293,7 +304,7 @@ def main() -> None:
     )
     section_cost(repeats)
     against_reference_and_mujoco(repeats)
-    convergence(args.quick, args.seed, args.poses)
+    convergence(args.quick, args.seed, args.poses, args.configs)
     stiffness_report()
 
 
