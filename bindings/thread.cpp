@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <pybind11/stl.h>
+
 #include "common.hpp"
 #include "screwsim/thread/model.hpp"
 
@@ -145,6 +147,11 @@ void bind_thread(py::module_& m) {
   defaults["refine"] = thread::kDefaultRefine;
   defaults["hole_scale"] = thread::kDefaultHoleScale;
   m.attr("THREAD_DEFAULTS") = defaults;
+  m.def("thread_kernels", &thread::ThreadKernels,
+        "The wrench kernels this CPU runs (model.hpp ThreadKernels).");
+  m.def("thread_kernel", &thread::ThreadKernel, "The wrench kernel in use.");
+  m.def("set_thread_kernel", &thread::SetThreadKernel, py::arg("name"),
+        "Choose the wrench kernel: 'auto', 'baseline' or 'avx2-fma' (ValueError otherwise).");
 
   py::class_<ThreadGeometry>(m, "ThreadGeometry", "Thread geometry (SI); see thread/geometry.hpp.")
       .def(py::init([](double pitch, double major_radius, double minor_radius, double length) {

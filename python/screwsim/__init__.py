@@ -11,7 +11,15 @@ from .config import TrialConfig, load_config, run_config
 from .scene import Scene, SceneConfig, ToolSpec, build_scene
 from .screws import ScrewSpec
 from .sensor import SensorConfig
-from .thread import ThreadGeometry, ThreadModel, ThreadSection, ThreadWrench
+from .thread import (
+    ThreadGeometry,
+    ThreadModel,
+    ThreadSection,
+    ThreadWrench,
+    set_thread_kernel,
+    thread_kernel,
+    thread_kernels,
+)
 from .trial import ProtocolConfig, TrialResult, run_trial, run_trials
 from .skills import DriveParams, MountParams  # noqa: E402  (after the core is loaded)
 from . import plots  # noqa: E402
@@ -41,5 +49,8 @@ __all__ = [
     "run_config",
     "run_trial",
     "run_trials",
+    "set_thread_kernel",
+    "thread_kernel",
+    "thread_kernels",
     "__version__",
 ]

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -493,3 +494,46 @@ class ThreadModel:
             free_play=play,
             engaged_turns=engaged,
         )
+
+
+def thread_kernels() -> list[str]:
+    """The wrench kernels this CPU runs: ``["baseline"]``, plus ``"avx2-fma"`` (AVX2 and
+    FMA) on x86-64 CPUs that have it when the package was built by GCC >= 11.
+
+    The kernels compute the same wrench up to rounding (FMA contraction: ~1e-15 relative);
+    ``"avx2-fma"`` is a few per cent to ~10 % faster (``benchmarks/bench_thread.py``)."""
+    return list(_core.thread_kernels())
+
+
+def thread_kernel() -> str:
+    """The wrench kernel in use by every :class:`ThreadModel` and scene of this process: at
+    import the fastest one the CPU runs, or ``"baseline"`` when the environment variable
+    ``SCREWSIM_THREAD_KERNEL=baseline`` was set (results bit-identical across x86-64 CPUs of
+    either kind, e.g. a sweep spread over a mixed cluster)."""
+    return _core.thread_kernel()
+
+
+def set_thread_kernel(name: str) -> None:
+    """Choose the wrench kernel for the whole process: ``"auto"`` (the fastest the CPU runs),
+    ``"baseline"`` or ``"avx2-fma"``. ``ValueError`` for another name or a kernel this CPU
+    lacks (see :func:`thread_kernels`)."""
+    if not isinstance(name, str):
+        raise TypeError(
+            f"name must be a str ('auto', 'baseline' or 'avx2-fma'), got {type(name).__name__}"
+        )
+    _core.set_thread_kernel(name)
+
+
+def _kernel_from_environment() -> None:
+    """Apply ``SCREWSIM_THREAD_KERNEL`` at import, so a misspelt value fails loudly here
+    rather than being ignored (the core reads it too, for C++ users)."""
+    name = os.environ.get("SCREWSIM_THREAD_KERNEL")
+    if name is None:
+        return
+    try:
+        set_thread_kernel(name)
+    except ValueError as e:
+        raise ValueError(f"environment variable SCREWSIM_THREAD_KERNEL: {e}") from None
+
+
+_kernel_from_environment()

@@ -1,7 +1,9 @@
 #include "screwsim/thread/model.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -375,7 +377,8 @@ void AddLanes(const LaneSums<W>& a, ForceSums* sums) {
 }
 
 // The forces of the batched pieces [0, n), two at a time.
-void AddPieceForces(const PieceBatch& c, const ForceParams& fp, ForceSums* sums) {
+[[gnu::always_inline]] inline void AddPieceForcesBody(const PieceBatch& c, const ForceParams& fp,
+                                                      ForceSums* sums) {
   const int n = c.n;
   if (n == 0) return;
   LaneSums<2> pairs;
@@ -388,6 +391,30 @@ void AddPieceForces(const PieceBatch& c, const ForceParams& fp, ForceSums* sums)
     AddLanes(last, sums);
   }
   sums->pieces += n;
+}
+
+void AddPieceForces(const PieceBatch& c, const ForceParams& fp, ForceSums* sums) {
+  AddPieceForcesBody(c, fp, sums);
+}
+
+#if SCREWSIM_AVX2_KERNEL
+SCREWSIM_TARGET_AVX2 void AddPieceForcesAvx2(const PieceBatch& c, const ForceParams& fp,
+                                         ForceSums* sums) {
+  AddPieceForcesBody(c, fp, sums);
+}
+#endif
+
+// The kernel's AddPieceForces.
+template <bool kAvx2>
+[[gnu::always_inline]] inline void AddForces(const PieceBatch& c, const ForceParams& fp,
+                                             ForceSums* sums) {
+#if SCREWSIM_AVX2_KERNEL
+  if constexpr (kAvx2) {
+    AddPieceForcesAvx2(c, fp, sums);
+    return;
+  }
+#endif
+  AddPieceForces(c, fp, sums);
 }
 
 // Records each region's polygon, area and centroid (for CalcThreadSection).
@@ -552,8 +579,13 @@ ThreadData::ThreadData(const ThreadModel& model) {
   }
 }
 
-void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
-                      ThreadData* data, ThreadWrench* out) {
+namespace {
+
+// CalcThreadWrench's body, compiled once per kernel (kAvx2: for avx2-fma; section.hpp).
+template <bool kAvx2>
+[[gnu::always_inline]] inline void WrenchKernel(const ThreadModel& model, const Isometry3& X_hs,
+                                                const Vector6& V_hs, ThreadData* data,
+                                                ThreadWrench* out) {
   const ThreadGeometry& screw = model.screw();
   const ThreadGeometry& hole = model.hole();
   const ThreadSettings& set = model.settings();
@@ -589,7 +621,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     c->g = data->piece_slope.data();
   };
   auto flush = [&](PieceCollector* c) {
-    AddPieceForces(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
+    AddForces<kAvx2>(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
     c->n = 0;
   };
   pc.slope = data->screw_slope.data();
@@ -646,7 +678,12 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   auto run_section = [&](const SectionFrame& frame, double lam, double z_lo, double z_hi,
                          int stored) {
     bool strict = false;
+#if SCREWSIM_AVX2_KERNEL
+    const int ns = kAvx2 ? ScrewProfileAvx2(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict)
+                       : ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
+#else
     const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
+#endif
     if (ns < 2) return;
     long first = 0;
     int nh;
@@ -772,7 +809,7 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
     }
     for (int b = 0; b < nb; b += data->piece_capacity) {
       const int n = std::min(data->piece_capacity, nb - b);
-      AddPieceForces(PieceBatch{data->base_qx.data() + b, data->base_qy.data() + b,
+      AddForces<kAvx2>(PieceBatch{data->base_qx.data() + b, data->base_qy.data() + b,
                                 data->base_qz.data() + b, data->base_area.data() + b,
                                 data->base_slope.data() + b, mr + b, n},
                      fp, &sums);
@@ -811,6 +848,82 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   out->overlap_volume = volume;
   out->contact_radius = sums.normal_sum > 0.0 ? sums.radius_moment / sums.normal_sum : 0.0;
   out->pieces = sums.pieces;
+}
+
+void WrenchBaseline(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
+                    ThreadData* data, ThreadWrench* out) {
+  WrenchKernel<false>(model, X_hs, V_hs, data, out);
+}
+
+#if SCREWSIM_AVX2_KERNEL
+SCREWSIM_TARGET_AVX2 void WrenchAvx2(const ThreadModel& model, const Isometry3& X_hs,
+                                 const Vector6& V_hs, ThreadData* data, ThreadWrench* out) {
+  WrenchKernel<true>(model, X_hs, V_hs, data, out);
+}
+
+bool CpuHasAvx2Fma() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+#else
+bool CpuHasAvx2Fma() { return false; }
+#endif
+
+// The kernel in use: 0 baseline, 1 avx2-fma. Starts as the environment variable
+// SCREWSIM_THREAD_KERNEL says ("baseline", "avx2-fma" or "auto", the default: the best the
+// CPU runs; an unknown name or a kernel the CPU lacks falls back to auto, with SetThreadKernel
+// the place that rejects them).
+std::atomic<int>& KernelChoice() {
+  static std::atomic<int> choice([] {
+    const char* env = std::getenv("SCREWSIM_THREAD_KERNEL");
+    const std::string name = env == nullptr ? "auto" : env;
+    if (name == "baseline") return 0;
+    return CpuHasAvx2Fma() ? 1 : 0;
+  }());
+  return choice;
+}
+
+}  // namespace
+
+std::vector<std::string> ThreadKernels() {
+  std::vector<std::string> out{"baseline"};
+  if (CpuHasAvx2Fma()) out.push_back("avx2-fma");
+  return out;
+}
+
+std::string ThreadKernel() {
+  return KernelChoice().load(std::memory_order_relaxed) ? "avx2-fma" : "baseline";
+}
+
+void SetThreadKernel(const std::string& name) {
+  int choice;
+  if (name == "auto") {
+    choice = CpuHasAvx2Fma() ? 1 : 0;
+  } else if (name == "baseline") {
+    choice = 0;
+  } else if (name == "avx2-fma") {
+    if (!CpuHasAvx2Fma()) {
+      throw std::invalid_argument(
+          "kernel 'avx2-fma' needs a CPU with AVX2 and FMA (and a build for it); this one "
+          "runs only 'baseline'");
+    }
+    choice = 1;
+  } else {
+    throw std::invalid_argument("kernel must be 'auto', 'baseline' or 'avx2-fma', got '" +
+                                name + "'");
+  }
+  KernelChoice().store(choice, std::memory_order_relaxed);
+}
+
+void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
+                      ThreadData* data, ThreadWrench* out) {
+#if SCREWSIM_AVX2_KERNEL
+  if (KernelChoice().load(std::memory_order_relaxed)) {
+    WrenchAvx2(model, X_hs, V_hs, data, out);
+    return;
+  }
+#endif
+  WrenchBaseline(model, X_hs, V_hs, data, out);
 }
 
 void CalcThreadSection(const ThreadModel& model, double phi, const Isometry3& X_hs,

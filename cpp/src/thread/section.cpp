@@ -104,8 +104,13 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
   return MakeSectionFrame(PoseTerms(screw, X_hs), cos_phi, sin_phi, hint);
 }
 
-int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
-                 double* rho, double* z, double* drho_dz, double* slope, bool* strict) {
+namespace {
+
+[[gnu::always_inline]] inline int ScrewProfileBody(const ThreadGeometry& screw,
+                                                   const SectionFrame& f, double z_min,
+                                                   double z_max, double* rho, double* z,
+                                                   double* drho_dz, double* slope,
+                                                   bool* strict) {
   const double h = 0.5 * screw.pitch, L = screw.length, s = screw.flank_slope();
   const double kappa = screw.lead_per_radian();
   // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
@@ -160,6 +165,21 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
   if (strict != nullptr) *strict = is_strict;
   return n;
 }
+
+}  // namespace
+
+int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
+                 double* rho, double* z, double* drho_dz, double* slope, bool* strict) {
+  return ScrewProfileBody(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
+}
+
+#if SCREWSIM_AVX2_KERNEL
+SCREWSIM_TARGET_AVX2 int ScrewProfileAvx2(const ThreadGeometry& screw, const SectionFrame& f,
+                                      double z_min, double z_max, double* rho, double* z,
+                                      double* drho_dz, double* slope, bool* strict) {
+  return ScrewProfileBody(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
+}
+#endif
 
 int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
                 double* rho, double* z, double* drho_dz, long* first_label) {

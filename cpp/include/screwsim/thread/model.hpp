@@ -32,6 +32,7 @@
 // turns); no allocation after the ThreadData is made.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "screwsim/notation.hpp"
@@ -152,6 +153,17 @@ struct ThreadWrench {
 // Assumes finite inputs and a rigid X_hs (the bindings check). Never allocates.
 void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
                       ThreadData* data, ThreadWrench* out);
+
+// The wrench's kernels (section.hpp): "baseline" (any x86-64, or any other CPU), and
+// "avx2-fma" (AVX2 and FMA) where the build and the CPU have it, a few per cent to ~10 %
+// faster and equal to rounding (FMA contraction). ThreadKernels(): the ones this CPU runs;
+// ThreadKernel(): the one in use, at start the best one, or "baseline" when the environment
+// variable SCREWSIM_THREAD_KERNEL=baseline (bit-identical results across CPUs);
+// SetThreadKernel("auto" | "baseline" | "avx2-fma") changes it for the whole process
+// (std::invalid_argument for an unknown name or a kernel this CPU lacks).
+std::vector<std::string> ThreadKernels();
+std::string ThreadKernel();
+void SetThreadKernel(const std::string& name);
 
 // One section, with everything the Python API shows (allocates; not for the physics loop).
 struct ThreadSection {

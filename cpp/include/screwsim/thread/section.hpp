@@ -39,6 +39,18 @@
 #include "screwsim/notation.hpp"
 #include "screwsim/thread/geometry.hpp"
 
+// The wrench's kernel is compiled twice where the compiler can (GCC >= 11 on x86-64): for the
+// baseline x86-64 (SSE2) and for CPUs with AVX2 and FMA (Intel Haswell, AMD Zen and later),
+// and model.cpp picks one at run time (ThreadKernel() in model.hpp).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 11 && \
+    !defined(SCREWSIM_NO_AVX2_KERNEL)
+#define SCREWSIM_AVX2_KERNEL 1
+#define SCREWSIM_TARGET_AVX2 __attribute__((target("avx2,fma")))
+#else
+#define SCREWSIM_AVX2_KERNEL 0
+#define SCREWSIM_TARGET_AVX2
+#endif
+
 namespace screwsim::thread {
 
 // Everything about one section that does not depend on the vertex: the plane, the screw's
@@ -214,6 +226,12 @@ inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_
 // strict (optional): set to whether z is strictly increasing (no zero-length segment).
 int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
                  double* rho, double* z, double* drho_dz, double* slope, bool* strict = nullptr);
+#if SCREWSIM_AVX2_KERNEL
+// The same, compiled for avx2-fma (call only where the CPU has it: ThreadKernel()).
+int ScrewProfileAvx2(const ThreadGeometry& screw, const SectionFrame& f, double z_min,
+                   double z_max, double* rho, double* z, double* drho_dz, double* slope,
+                   bool* strict = nullptr);
+#endif
 
 // Writes the hole's section polyline at angle phi (kappa phi = lead_phase in [0, p)), z
 // ascending, restricted to [max(0, z_min), min(depth, z_max)] extended to the next vertices,
