@@ -500,16 +500,18 @@ def thread_kernels() -> list[str]:
     """The wrench kernels this CPU runs: ``["baseline"]``, plus ``"avx2-fma"`` (AVX2 and
     FMA) on x86-64 CPUs that have it when the package was built by GCC >= 11.
 
-    The kernels compute the same wrench up to rounding (FMA contraction: ~1e-15 relative);
-    ``"avx2-fma"`` is a few per cent to ~10 % faster (``benchmarks/bench_thread.py``)."""
+    The kernels compute the same wrench up to rounding (FMA contraction: ~1e-13 relative);
+    ``"avx2-fma"`` is 5-10 % faster (``benchmarks/bench_thread.py``). A trial's trajectory
+    depends on the last bits over seconds of contact, so its outcome may differ between
+    kernels as between any two nearby initial states."""
     return list(_core.thread_kernels())
 
 
 def thread_kernel() -> str:
     """The wrench kernel in use by every :class:`ThreadModel` and scene of this process: at
-    import the fastest one the CPU runs, or ``"baseline"`` when the environment variable
-    ``SCREWSIM_THREAD_KERNEL=baseline`` was set (results bit-identical across x86-64 CPUs of
-    either kind, e.g. a sweep spread over a mixed cluster)."""
+    import ``"baseline"``, whose results are bit-identical on every x86-64 CPU (a sweep spread
+    over a mixed cluster reproduces anywhere), or what the environment variable
+    ``SCREWSIM_THREAD_KERNEL`` names (``auto``: the fastest the CPU runs)."""
     return _core.thread_kernel()
 
 

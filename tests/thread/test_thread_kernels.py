@@ -35,10 +35,11 @@ def _poses(model, n, seed):
     )
 
 
-def test_the_baseline_kernel_is_always_there_and_one_is_in_use():
+def test_the_baseline_kernel_is_always_there_and_the_default():
     assert KERNELS[0] == "baseline"
     assert set(KERNELS) <= {"baseline", "avx2-fma"}
-    assert screwsim.thread_kernel() in KERNELS
+    if "SCREWSIM_THREAD_KERNEL" not in os.environ:
+        assert screwsim.thread_kernel() == "baseline"
 
 
 @pytest.mark.parametrize("kernel", KERNELS, indirect=True)
@@ -107,9 +108,10 @@ def _run_with_env(value):
 
 
 def test_the_environment_variable_picks_the_kernel_and_a_misspelt_one_fails_at_import():
-    r = _run_with_env("baseline")
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == "baseline"
+    for value, expected in (("baseline", "baseline"), ("auto", KERNELS[-1])):
+        r = _run_with_env(value)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip() == expected
     r = _run_with_env("fast")
     assert r.returncode != 0
     assert "SCREWSIM_THREAD_KERNEL" in r.stderr and "'fast'" in r.stderr

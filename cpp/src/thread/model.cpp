@@ -870,15 +870,14 @@ bool CpuHasAvx2Fma() { return false; }
 #endif
 
 // The kernel in use: 0 baseline, 1 avx2-fma. Starts as the environment variable
-// SCREWSIM_THREAD_KERNEL says ("baseline", "avx2-fma" or "auto", the default: the best the
-// CPU runs; an unknown name or a kernel the CPU lacks falls back to auto, with SetThreadKernel
-// the place that rejects them).
+// SCREWSIM_THREAD_KERNEL says: "auto" or "avx2-fma" the fastest one the CPU runs, anything
+// else (unset) the baseline, which gives the same results on every x86-64 CPU (the Python
+// package rejects a misspelt value at import; SetThreadKernel rejects it here).
 std::atomic<int>& KernelChoice() {
   static std::atomic<int> choice([] {
     const char* env = std::getenv("SCREWSIM_THREAD_KERNEL");
-    const std::string name = env == nullptr ? "auto" : env;
-    if (name == "baseline") return 0;
-    return CpuHasAvx2Fma() ? 1 : 0;
+    const std::string name = env == nullptr ? "baseline" : env;
+    return (name == "auto" || name == "avx2-fma") && CpuHasAvx2Fma() ? 1 : 0;
   }());
   return choice;
 }
