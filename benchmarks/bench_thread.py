@@ -74,6 +74,21 @@ def wrench_batch_fn(model: ThreadModel, X, V, batch: int = WRENCH_BATCH):
     return lambda: model.wrench_batch(Xs, Vs)
 
 
+def with_kernel(kernel: str, fn):
+    """``fn`` run with the wrench kernel ``kernel`` (screwsim.set_thread_kernel), then the one
+    before restored."""
+
+    def run():
+        before = screwsim.thread_kernel()
+        screwsim.set_thread_kernel(kernel)
+        try:
+            fn()
+        finally:
+            screwsim.set_thread_kernel(before)
+
+    return run
+
+
 def wrench_time(model: ThreadModel, X, V, repeats: int, batch: int = WRENCH_BATCH) -> float:
     return best_time(wrench_batch_fn(model, X, V, batch), repeats, 1) / batch
 
@@ -129,7 +144,7 @@ def against_reference_and_mujoco(repeats: int) -> None:
     m = ThreadModel(geo)
     X, V = loaded(m, geo.turns), turning(geo)
     step, step_thread = bare_mj_step_fns()
-    others = sorted({8, 10, 16, 20} - {m.sections})
+    others = sorted({8, 10, 12, 16, 20} - {m.sections})
     fns = {
         "cpp": wrench_batch_fn(m, X, V),
         "plain": wrench_batch_fn(ThreadModel(geo, refine=1), X, V),
@@ -137,6 +152,9 @@ def against_reference_and_mujoco(repeats: int) -> None:
         "step_thread": step_thread,
         **{n: wrench_batch_fn(ThreadModel(geo, sections=n), X, V) for n in others},
     }
+    fast = [k for k in screwsim.thread_kernels() if k != screwsim.thread_kernel()]
+    for k in fast:  # the other kernel, same default model
+        fns[k] = with_kernel(k, wrench_batch_fn(m, X, V))
     # every timing in one interleaved loop (see interleaved_best)
     best = interleaved_best(fns, 4 * repeats)
     per = {k: t / (STEPS if k in ("step", "step_thread") else WRENCH_BATCH) for k, t in best.items()}
@@ -170,6 +188,11 @@ def against_reference_and_mujoco(repeats: int) -> None:
         print(
             f"  with sections={n:<3d}            {per[n] * 1e6:9.2f} us   -> wrench / mj_step = "
             f"{per[n] / t_step:.2f}"
+        )
+    for k in fast:
+        print(
+            f"  kernel {k:<10s} (default model) {per[k] * 1e6:7.2f} us   -> wrench / mj_step = "
+            f"{per[k] / t_step:.2f} (the kernel in use: {screwsim.thread_kernel()})"
         )
 
 
@@ -300,7 +323,8 @@ def main() -> None:
     repeats = 5 if args.quick else 25
     print(
         f"screwsim {screwsim.__version__}, mujoco {mujoco.__version__}, "
-        f"{platform.processor() or platform.machine()}, python {platform.python_version()}"
+        f"{platform.processor() or platform.machine()}, python {platform.python_version()}, "
+        f"thread kernel {screwsim.thread_kernel()} (of {', '.join(screwsim.thread_kernels())})"
     )
     section_cost(repeats)
     against_reference_and_mujoco(repeats)

@@ -2,8 +2,9 @@
 # The thread wrench timed in C++ alone (benchmarks/cpp/wrench_harness.cpp), for comparing builds
 # of the thread model (docs/THREAD_MODEL.md "Performance"); prints, never asserts.
 #
-#   bash benchmarks/bench_wrench_cpp.sh [SECTIONS [REFINE [ROUNDS]]]   # default 12 6 5
-#   CALLGRIND=1 bash benchmarks/bench_wrench_cpp.sh 12 6               # instructions per wrench
+#   bash benchmarks/bench_wrench_cpp.sh [SECTIONS [REFINE [ROUNDS]]]   # default 10 8 5
+#   CALLGRIND=1 bash benchmarks/bench_wrench_cpp.sh 10 8               # instructions per wrench
+#   SCREWSIM_THREAD_KERNEL=baseline bash benchmarks/bench_wrench_cpp.sh  # the SSE2 kernel
 #
 # Per thread count: the best time per wrench over ROUNDS runs of the harness (each the best of
 # 400 batches), and the spread of the cost per thread over 2 / 8 / 32 / 128 threads as
@@ -11,8 +12,8 @@
 # `pip install .` does not leave installed: `pip install cmeel-eigen==3.4.1`, or
 # /usr/include/eigen3) and the mujoco wheel's headers; CALLGRIND=1 needs valgrind.
 set -euo pipefail
-SECTIONS=${1:-12}
-REFINE=${2:-6}
+SECTIONS=${1:-10}
+REFINE=${2:-8}
 ROUNDS=${3:-5}
 for arg in SECTIONS REFINE ROUNDS; do
   if ! [[ ${!arg} =~ ^[0-9]+$ ]] || [ "${!arg}" -lt 1 ]; then
@@ -43,10 +44,11 @@ MUJOCO_INC=$("$PY" -c "import mujoco, os; print(os.path.dirname(mujoco.HEADERS_D
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 BIN=$TMP/wrench_harness
-g++ -O3 -std=c++17 -DEIGEN_MPL2_ONLY -I "$ROOT/cpp/include" -I "$EIGEN" -I "$MUJOCO_INC" \
+g++ -O3 -std=gnu++17 -DEIGEN_MPL2_ONLY -I "$ROOT/cpp/include" -I "$EIGEN" -I "$MUJOCO_INC" \
   "$ROOT/benchmarks/cpp/wrench_harness.cpp" "$ROOT"/cpp/src/thread/*.cpp -o "$BIN"
 "$BIN" 1 1 "$SECTIONS" "$REFINE" >/dev/null  # the model's own checks (sections, refine)
-echo "thread wrench in C++, $SECTIONS sections x refine $REFINE (best of $ROUNDS runs):"
+echo "thread wrench in C++, $SECTIONS sections x refine $REFINE (best of $ROUNDS runs;" \
+  "kernel: SCREWSIM_THREAD_KERNEL=${SCREWSIM_THREAD_KERNEL:-auto}):"
 if [ "${CALLGRIND:-0}" = 1 ]; then
   for n in 1 2 16 128; do
     out=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" "$n" 5 "$SECTIONS" \

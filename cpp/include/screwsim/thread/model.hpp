@@ -45,8 +45,8 @@ namespace screwsim::thread {
 inline constexpr double kDefaultStiffness = 1.0e10;     // k (N/m^3), see docs/THREAD_MODEL.md
 inline constexpr double kDefaultFriction = 0.15;        // mu: lubricated steel on steel
 inline constexpr double kDefaultSlipVelocity = 1.0e-4;  // v_slip (m/s)
-inline constexpr int kDefaultSections = 12;             // N (docs/THREAD_MODEL.md)
-inline constexpr int kDefaultRefine = 6;                // K: steps per refined interval
+inline constexpr int kDefaultSections = 10;             // N (docs/THREAD_MODEL.md)
+inline constexpr int kDefaultRefine = 8;                // K: steps per refined interval
 inline constexpr double kDefaultHoleScale = 1.07;       // hole radii / screw radii (paper)
 
 struct ThreadSettings {
@@ -155,10 +155,11 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
                       ThreadData* data, ThreadWrench* out);
 
 // The wrench's kernels (section.hpp): "baseline" (any x86-64, or any other CPU), and
-// "avx2-fma" (AVX2 and FMA) where the build and the CPU have it, a few per cent to ~10 %
-// faster and equal to rounding (FMA contraction). ThreadKernels(): the ones this CPU runs;
-// ThreadKernel(): the one in use, at start the best one, or "baseline" when the environment
-// variable SCREWSIM_THREAD_KERNEL=baseline (bit-identical results across CPUs);
+// "avx2-fma" (AVX2 and FMA) where the build and the CPU have it, 5-10 % faster and equal to
+// rounding (FMA contraction), so a simulation's trajectory differs from the baseline's in
+// the last bits and, over seconds of contact, visibly. ThreadKernels(): the ones this CPU
+// runs; ThreadKernel(): the one in use, at start "baseline" (the same results on every
+// x86-64 CPU), or the fastest with the environment variable SCREWSIM_THREAD_KERNEL=auto;
 // SetThreadKernel("auto" | "baseline" | "avx2-fma") changes it for the whole process
 // (std::invalid_argument for an unknown name or a kernel this CPU lacks).
 std::vector<std::string> ThreadKernels();
