@@ -164,6 +164,9 @@ def _print_result(cfg, result) -> None:
         print("  phases")
         print(_table(rows, ["name", "start s", "end s", "ended by", "label"], indent="    "))
     print(f"  outcome     {status}")
+    why = [p for p in result.phases if p.detail and p.reason == "diverged"]
+    if not result.success and why:
+        print(f"  why         {why[-1].detail} (phase {why[-1].name}, t = {why[-1].t_end:.3f} s)")
     if result.metrics:
         print("  metrics")
         print(_table([[k, _fmt(v)] for k, v in result.metrics.items()], indent="    "))

@@ -125,13 +125,17 @@ def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig,
 
 @dataclass
 class PhaseRecord:
-    """One phase of a trial: its name, when it ran (simulated s) and why it ended."""
+    """One phase of a trial: its name, when it ran (simulated s) and why it ended; ``detail``
+    says more where there is more to say, e.g. which divergence criterion ended it
+    ("contact between geoms 'blade' and 'head_half_p' penetrates 1.1 mm (limit 1 mm)").
+    (Not part of :meth:`TrialResult.digest` or the table rows.)"""
 
     name: str
     t_start: float
     t_end: float
     reason: str
     label: str
+    detail: str = ""
 
 
 @dataclass(frozen=True)
@@ -334,7 +338,7 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None,
         seed=setup.seed, task="hold", success=not res.diverged,
         failure="diverged" if res.diverged else None, sim_time_s=res.t_end,
         wall_time_s=time.perf_counter() - t0,
-        phases=[PhaseRecord("hold", res.t_start, res.t_end, res.reason, res.label)],
+        phases=[PhaseRecord("hold", res.t_start, res.t_end, res.reason, res.label, res.detail)],
         metrics={"tip_drift_m": float(np.linalg.norm(log.p_WP_true - p, axis=1).max()),
                  "force_norm_max_n": float(np.linalg.norm(F[:, :3], axis=1).max())},
         signals={"time": log.time, "wrench": log.F_ext_A, "wrench_true": F,

@@ -78,6 +78,7 @@ def test_a_diverged_hold_trial_is_labelled_diverged():
     r = screwsim.run_trial(seed=2, scene=SceneConfig(thread_stiffness=1e15))
     assert not r.success and r.failure == "diverged"
     assert r.phases[0].reason == "diverged" and r.phases[0].label == "diverged"
+    assert r.phases[0].detail  # which criterion, e.g. MuJoCo's bad-qacc warning
     assert 0.01 < r.sim_time_s < 0.5
     assert all(np.isfinite(v) for v in r.metrics.values())
 

@@ -48,6 +48,15 @@ def test_the_console_script_is_installed_and_exits_like_main():
          "[0.0, 0.7853981633974483], got 9.0")]
 
 
+def test_a_diverged_trial_says_why(capsys):
+    code, out, _ = run(capsys, "trial", "--seed", "2", "--task", "hold", "--set",
+                       "scene.thread_stiffness=1e15")
+    lines = out.splitlines()
+    assert "  outcome     FAILED: diverged" in lines
+    why = [line for line in lines if line.startswith("  why ")]
+    assert len(why) == 1 and "bad qacc" in why[0] and "phase hold" in why[0]
+
+
 def test_trial_prints_a_summary_and_writes_the_plot_and_video(capsys, tmp_path):
     png, mp4 = tmp_path / "t.png", tmp_path / "t.mp4"
     code, out, _ = run(capsys, "trial", "--seed", "3", "--task", "hold", "--set",

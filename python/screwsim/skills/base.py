@@ -112,7 +112,8 @@ class Recorder:
         res = C.run_phase(self.runner, ph, state=self.state)
         self.last = res
         o = res.outcome
-        self.phases.append(PhaseRecord(phase.label, o.t_start, o.t_end, o.reason, o.label))
+        self.phases.append(
+            PhaseRecord(phase.label, o.t_start, o.t_end, o.reason, o.label, o.detail))
         lg = res.log
         idx = np.arange(0, len(lg), self.decimation)
         self._chunks.append((lg.data[idx], len(self.phases) - 1))
