@@ -399,7 +399,7 @@ void AddPieceForces(const PieceBatch& c, const ForceParams& fp, ForceSums* sums)
 
 #if SCREWSIM_AVX2_KERNEL
 SCREWSIM_TARGET_AVX2 void AddPieceForcesAvx2(const PieceBatch& c, const ForceParams& fp,
-                                         ForceSums* sums) {
+                                           ForceSums* sums) {
   AddPieceForcesBody(c, fp, sums);
 }
 #endif
