@@ -132,11 +132,23 @@ def test_thread_plugin_state_reports_the_wrench_and_the_friction_capacity():
     assert m.dof_frictionloss[dof + 5] == pytest.approx(st[8], rel=1e-9)
 
 
+@pytest.fixture
+def thread_kernel(request):
+    """The wrench kernel ``request.param`` for the test (screwsim.set_thread_kernel), then the
+    one before."""
+    before = screwsim.thread_kernel()
+    screwsim.set_thread_kernel(request.param)
+    yield request.param
+    screwsim.set_thread_kernel(before)
+
+
+@pytest.mark.parametrize("thread_kernel", screwsim.thread_kernels(), indirect=True)
 @pytest.mark.parametrize("refine", [1, 4])
-def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refine):
+def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refine, thread_kernel):
     """The plugin's wrench (state[0:6], in {h}) is ThreadModel's with the scene's sections and
     refinement (SceneConfig.thread_refine), here for a screw tilted onto its flanks, where the
-    refinement acts."""
+    refinement acts; with each wrench kernel (the plugin follows set_thread_kernel)."""
+    assert screwsim.thread_kernel() == thread_kernel
     scene = screwsim.build_scene(thread_refine=refine)
     m, d = scene.model, scene.data
     cfg = scene.config
