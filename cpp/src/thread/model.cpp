@@ -417,6 +417,21 @@ template <bool kAvx2>
   AddPieceForces(c, fp, sums);
 }
 
+// The kernel's ScrewProfile.
+template <bool kAvx2>
+[[gnu::always_inline]] inline int KernelScrewProfile(const ThreadGeometry& screw,
+                                                     const SectionFrame& f, double z_min,
+                                                     double z_max, double* rho, double* z,
+                                                     double* drho_dz, double* slope,
+                                                     bool* strict) {
+#if SCREWSIM_AVX2_KERNEL
+  if constexpr (kAvx2) {
+    return ScrewProfileAvx2(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
+  }
+#endif
+  return ScrewProfile(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
+}
+
 // Records each region's polygon, area and centroid (for CalcThreadSection).
 struct RegionRecorder {
   ThreadSection* out;
@@ -678,12 +693,7 @@ template <bool kAvx2>
   auto run_section = [&](const SectionFrame& frame, double lam, double z_lo, double z_hi,
                          int stored) {
     bool strict = false;
-#if SCREWSIM_AVX2_KERNEL
-    const int ns = kAvx2 ? ScrewProfileAvx2(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict)
-                       : ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
-#else
-    const int ns = ScrewProfile(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
-#endif
+    const int ns = KernelScrewProfile<kAvx2>(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
     if (ns < 2) return;
     long first = 0;
     int nh;
@@ -869,15 +879,36 @@ bool CpuHasAvx2Fma() {
 bool CpuHasAvx2Fma() { return false; }
 #endif
 
-// The kernel in use: 0 baseline, 1 avx2-fma. Starts as the environment variable
-// SCREWSIM_THREAD_KERNEL says: "auto" or "avx2-fma" the fastest one the CPU runs, anything
-// else (unset) the baseline, which gives the same results on every x86-64 CPU (the Python
-// package rejects a misspelt value at import; SetThreadKernel rejects it here).
+// The kernel a name selects: 0 baseline, 1 avx2-fma ("auto": the fastest this CPU runs);
+// std::invalid_argument for an unknown name or a kernel this CPU lacks.
+int KernelIndex(const std::string& name) {
+  if (name == "auto") return CpuHasAvx2Fma() ? 1 : 0;
+  if (name == "baseline") return 0;
+  if (name == "avx2-fma") {
+    if (!CpuHasAvx2Fma()) {
+      throw std::invalid_argument(
+          "kernel 'avx2-fma' needs a CPU with AVX2 and FMA (and a build for it); this one "
+          "runs only 'baseline'");
+    }
+    return 1;
+  }
+  throw std::invalid_argument("kernel must be 'auto', 'baseline' or 'avx2-fma', got '" + name +
+                              "'");
+}
+
+// The kernel in use. Starts as the environment variable SCREWSIM_THREAD_KERNEL says, or as
+// the baseline when it is unset or names no kernel this CPU runs (the Python package rejects
+// such a value at import; SetThreadKernel rejects it here). The baseline gives the same
+// results on every x86-64 CPU.
 std::atomic<int>& KernelChoice() {
   static std::atomic<int> choice([] {
     const char* env = std::getenv("SCREWSIM_THREAD_KERNEL");
-    const std::string name = env == nullptr ? "baseline" : env;
-    return (name == "auto" || name == "avx2-fma") && CpuHasAvx2Fma() ? 1 : 0;
+    if (env == nullptr) return 0;
+    try {
+      return KernelIndex(env);
+    } catch (const std::invalid_argument&) {
+      return 0;
+    }
   }());
   return choice;
 }
@@ -895,23 +926,7 @@ std::string ThreadKernel() {
 }
 
 void SetThreadKernel(const std::string& name) {
-  int choice;
-  if (name == "auto") {
-    choice = CpuHasAvx2Fma() ? 1 : 0;
-  } else if (name == "baseline") {
-    choice = 0;
-  } else if (name == "avx2-fma") {
-    if (!CpuHasAvx2Fma()) {
-      throw std::invalid_argument(
-          "kernel 'avx2-fma' needs a CPU with AVX2 and FMA (and a build for it); this one "
-          "runs only 'baseline'");
-    }
-    choice = 1;
-  } else {
-    throw std::invalid_argument("kernel must be 'auto', 'baseline' or 'avx2-fma', got '" +
-                                name + "'");
-  }
-  KernelChoice().store(choice, std::memory_order_relaxed);
+  KernelChoice().store(KernelIndex(name), std::memory_order_relaxed);
 }
 
 void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
