@@ -1,4 +1,5 @@
-"""Shared fixtures: the default scene and a posture with the tool above the screw head."""
+"""Shared fixtures: the default scene, a posture with the tool above the screw head, and the
+thread wrench kernel for a test."""
 
 from __future__ import annotations
 
@@ -29,3 +30,13 @@ def above_head_posture():
     scene = screwsim.build_scene()
     p = np.array(scene.config.head_position) + [0.0, 0.0, 0.02]
     return solve_ik(scene.model, p, tool_down(tilt=math.pi / 10))
+
+
+@pytest.fixture
+def thread_kernel(request):
+    """The wrench kernel ``request.param`` (screwsim.set_thread_kernel) for the test, then the
+    one before; parametrize it with ``indirect=True``."""
+    before = screwsim.thread_kernel()
+    screwsim.set_thread_kernel(request.param)
+    yield request.param
+    screwsim.set_thread_kernel(before)

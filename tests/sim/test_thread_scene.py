@@ -132,16 +132,6 @@ def test_thread_plugin_state_reports_the_wrench_and_the_friction_capacity():
     assert m.dof_frictionloss[dof + 5] == pytest.approx(st[8], rel=1e-9)
 
 
-@pytest.fixture
-def thread_kernel(request):
-    """The wrench kernel ``request.param`` for the test (screwsim.set_thread_kernel), then the
-    one before."""
-    before = screwsim.thread_kernel()
-    screwsim.set_thread_kernel(request.param)
-    yield request.param
-    screwsim.set_thread_kernel(before)
-
-
 @pytest.mark.parametrize("thread_kernel", screwsim.thread_kernels(), indirect=True)
 @pytest.mark.parametrize("refine", [1, 4])
 def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refine, thread_kernel):

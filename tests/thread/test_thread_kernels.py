@@ -17,15 +17,6 @@ PAPER = ThreadGeometry.paper()
 KERNELS = screwsim.thread_kernels()
 
 
-@pytest.fixture
-def kernel(request):
-    """Runs the test with the kernel ``request.param``, then restores the one before."""
-    before = screwsim.thread_kernel()
-    screwsim.set_thread_kernel(request.param)
-    yield request.param
-    screwsim.set_thread_kernel(before)
-
-
 def _poses(model, n, seed):
     rng = np.random.default_rng(seed)
     return (
@@ -42,10 +33,10 @@ def test_the_baseline_kernel_is_always_there_and_the_default():
         assert screwsim.thread_kernel() == "baseline"
 
 
-@pytest.mark.parametrize("kernel", KERNELS, indirect=True)
+@pytest.mark.parametrize("thread_kernel", KERNELS, indirect=True)
 @pytest.mark.parametrize("refine", [1, None])
-def test_every_kernel_equals_the_numpy_reference(kernel, refine):
-    assert screwsim.thread_kernel() == kernel
+def test_every_kernel_equals_the_numpy_reference(thread_kernel, refine):
+    assert screwsim.thread_kernel() == thread_kernel
     kw = {} if refine is None else {"refine": refine}
     model = ThreadModel(PAPER, friction=0.2, damping=30.0, **kw)
     X, V = _poses(model, 25, seed=77)
