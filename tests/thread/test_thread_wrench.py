@@ -74,12 +74,15 @@ def test_wrench_equals_the_numpy_reference(damping, refine):
 
 def test_a_hole_too_deep_to_store_gives_the_same_wrench_bit_for_bit():
     """The model stores the hole's base-section profiles when they fit (sections x vertices
-    <= 2^20) and writes them per call when not; a 40 m deep hole (30 000 turns) is not stored,
-    and near the entry it must give exactly the wrench of the paper's hole."""
+    <= 2^20) and writes them per call when not; a 100 m deep hole (77 000 turns) is not
+    stored, and near the entry it must give exactly the wrench of the paper's hole."""
     rng = np.random.default_rng(21)
+    depth = 100.0
     for refine in (1, 4):
         near = ThreadModel(PAPER, refine=refine)
-        deep = ThreadModel(PAPER, refine=refine, hole_depth=40.0)
+        deep = ThreadModel(PAPER, refine=refine, hole_depth=depth)
+        # (cpp MaxProfileVertices: 2 ceil(depth / pitch) + 8 vertices per base section)
+        assert deep.sections * (2 * math.ceil(depth / PAPER.pitch) + 8) > 2**20
         bottom = near.hole_depth / PAPER.pitch  # turns; keep the tip a turn above it
         for _ in range(40):
             X, V = random_pose(near, rng, turns=(-1.0, bottom - 1.0)), random_twist(rng)

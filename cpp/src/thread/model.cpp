@@ -419,7 +419,7 @@ template <bool kAvx2>
 
 // The kernel's ScrewProfile.
 template <bool kAvx2>
-[[gnu::always_inline]] inline int KernelScrewProfile(const ThreadGeometry& screw,
+[[gnu::always_inline]] inline int KernelScrewProfile(const ProfileConsts& screw,
                                                      const SectionFrame& f, double z_min,
                                                      double z_max, double* rho, double* z,
                                                      double* drho_dz, double* slope,
@@ -484,7 +484,8 @@ struct RegionRecorder {
 
 ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole,
                          const ThreadSettings& settings)
-    : screw_(screw), hole_(hole), settings_(settings) {
+    : screw_(screw), hole_(hole), settings_(settings), screw_consts_(screw),
+      hole_consts_(hole) {
   ValidateThreadGeometry(screw, "screw");
   ValidateThreadGeometry(hole, "hole");
   if (!(std::abs(hole.pitch - screw.pitch) <= 1e-9 * screw.pitch)) {
@@ -527,9 +528,11 @@ ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole
   }
   cos_phi_.resize(settings.sections);
   sin_phi_.resize(settings.sections);
+  hole_phase_.resize(settings.sections);
   for (int j = 0; j < settings.sections; ++j) {
     cos_phi_[j] = std::cos(section_angle(j));
     sin_phi_[j] = std::sin(section_angle(j));
+    hole_phase_[j] = HolePhase(hole, section_angle(j));
   }
   hole_stride_ = MaxProfileVertices(hole);
   const size_t total = static_cast<size_t>(settings.sections) * hole_stride_;
@@ -542,7 +545,7 @@ ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole
     const double inf = std::numeric_limits<double>::infinity();
     for (int j = 0; j < settings.sections; ++j) {
       const size_t o = static_cast<size_t>(j) * hole_stride_;
-      hole_count_[j] = HoleProfile(hole, HolePhase(hole, section_angle(j)), -inf, inf,
+      hole_count_[j] = HoleProfile(hole, hole_phase_[j], -inf, inf,
                                    hole_rho_.data() + o, hole_z_.data() + o,
                                    hole_k_.data() + o, &hole_first_[j]);
     }
@@ -625,6 +628,10 @@ template <bool kAvx2>
               (fp.v_s.squaredNorm() > 0.0 || fp.w_s.squaredNorm() > 0.0);
 
   ForceSums sums;
+  auto flush = [&](PieceCollector* c) {
+    AddForces<kAvx2>(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
+    c->n = 0;
+  };
   // the batch buffers (plain elements, and the sub-sections' when refining)
   PieceCollector pc;
   auto use_batch = [&](PieceCollector* c) {
@@ -634,10 +641,6 @@ template <bool kAvx2>
     c->areas = data->piece_area.data();
     c->normal = data->piece_normal.data();
     c->g = data->piece_slope.data();
-  };
-  auto flush = [&](PieceCollector* c) {
-    AddForces<kAvx2>(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
-    c->n = 0;
   };
   pc.slope = data->screw_slope.data();
   pc.seg_z = data->screw_z.data();
@@ -680,20 +683,22 @@ template <bool kAvx2>
     PhaseHint hint;
     const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
     for (int j = 0; j < N; ++j) {
-      const SectionFrame& f = frames[j] =
-          MakeSectionFrame(pose, model.cos_phi(j), model.sin_phi(j), j > 0 ? &hint : nullptr);
+      SectionFrame& f = frames[j];
+      FillSectionFrame(pose, model.cos_phi(j), model.sin_phi(j), j > 0 ? &hint : nullptr, &f);
       hint.angle = f.psi - dphi;
       hint.cos = f.u_x * cos_d + f.u_y * sin_d;
       hint.sin = f.u_y * cos_d - f.u_x * sin_d;
     }
   }
   const bool stored_holes = model.stores_hole_sections();
+  const ProfileConsts &screw_c = model.screw_consts(), &hole_c = model.hole_consts();
   // one section: its profiles within [z_lo, z_hi] and the sweep
   // stored: the base section's index when the model stores its hole profile, else -1
   auto run_section = [&](const SectionFrame& frame, double lam, double z_lo, double z_hi,
                          int stored) {
     bool strict = false;
-    const int ns = KernelScrewProfile<kAvx2>(screw, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
+    const int ns =
+        KernelScrewProfile<kAvx2>(screw_c, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
     if (ns < 2) return;
     long first = 0;
     int nh;
@@ -701,15 +706,29 @@ template <bool kAvx2>
     if (stored >= 0) {  // a base section: a window of the stored profile
       int start = 0, n_full = 0;
       model.hole_section(stored, &h_rho, &h_z, &h_k, &n_full, &first);
-      nh = HoleWindow(hole, lam, first, n_full, sz[0], sz[ns - 1], &start, &first);
-      h_rho += start;
-      h_z += start;
-      h_k += start;
+      if (sz[0] <= 0.0) {
+        // the screw reaches out of the hole: the window starts at the entry, like the stored
+        // profile, and the sweep stops at the screw's tip, so the whole profile gives the
+        // same strips (and labels) without HoleWindow's divisions
+        nh = n_full;
+      } else {
+        nh = HoleWindow(hole_c, lam, first, n_full, sz[0], sz[ns - 1], &start, &first);
+        h_rho += start;
+        h_z += start;
+        h_k += start;
+      }
     } else {
       nh = HoleProfile(hole, lam, sz[0], sz[ns - 1], hr, hz, hk, &first);
     }
     if (nh < 2) return;
-    if (pc.mode != PieceCollector::kBase && pc.n + ns + nh > data->piece_capacity) flush(&pc);
+    if (pc.mode != PieceCollector::kBase) {
+      // room for this section's elements (fewer than its profiles' vertices in the window:
+      // the screw's, and at most (b - a) / half + 3 of the hole's, counted so whether the
+      // hole's profile is stored or not, for the same batches and so the same bits)
+      const double a = std::max(0.0, sz[0]), b = std::min(hole_c.length, sz[ns - 1]);
+      const int nh_window = static_cast<int>((b - a) * hole_c.inv_half) + 4;
+      if (pc.n + ns + nh_window > data->piece_capacity) flush(&pc);
+    }
     pc.frame = &frame;
     pc.lam = lam;
     pc.hole_first = first;
@@ -736,7 +755,7 @@ template <bool kAvx2>
       pc.section_index = j;
       pc.gap_row = data->gap.data() + static_cast<size_t>(j) * M;
     }
-    run_section(frames[j], HolePhase(hole, model.section_angle(j)), 0.0, hole.length,
+    run_section(frames[j], model.hole_phase(j), 0.0, hole.length,
                 stored_holes ? j : -1);
   }
   double volume = 0.0;
@@ -787,17 +806,22 @@ template <bool kAvx2>
       RefineFlags rf{N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
                      data->contact_count.data(), flag, lo, hi};
       rf.Runs();
-      // worth it only where the flagged flanks carry a good part of the load
+      // worth it only where the flagged flanks carry a good part of the load (none flagged:
+      // only where there is no load at all, for the gaps' flags below)
+      bool any = false;
+      for (int j = 0; j < N; ++j) any |= hi[j] >= lo[j];
       double flagged = 0.0;
-      for (int i = 0; i < nb; ++i) {
-        bool l, r;
-        refined_side(i, &l, &r);
-        if (l || r) flagged += mr[i];
+      if (any) {
+        for (int i = 0; i < nb; ++i) {
+          bool l, r;
+          refined_side(i, &l, &r);
+          if (l || r) flagged += mr[i];
+        }
       }
       refine_any = !(flagged < kRefineShare * total);
       if (refine_any) {
         rf.Gaps();
-      } else {
+      } else if (any) {
         std::fill(data->flag.begin(), data->flag.end(), 0);
         std::fill(hi, hi + N, -1);
       }

@@ -8,13 +8,12 @@ namespace screwsim::thread {
 
 namespace {
 
-// Profile radius of a thread at axial coordinate w measured from a crest (inv_pitch =
-// 1 / g.pitch).
-inline double ProfileRadius(const ThreadGeometry& g, double inv_pitch, double w) {
-  const double q = w * inv_pitch;
+// Profile radius of a thread at axial coordinate w measured from a crest.
+inline double ProfileRadius(const ProfileConsts& g, double w) {
+  const double q = w * g.inv_pitch;
   const double t = q - static_cast<double>(static_cast<long>(q) - (q < static_cast<long>(q)));
   // t in [0, 1): 0 crest, 1/2 root
-  return g.major_radius - g.flank_slope() * g.pitch * std::min(t, 1.0 - t);
+  return g.major_radius - g.slope * g.pitch * std::min(t, 1.0 - t);
 }
 
 // Slope dr/du on grid interval m (from vertex m to m + 1): crests at even m.
@@ -106,13 +105,13 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
 
 namespace {
 
-[[gnu::always_inline]] inline int ScrewProfileBody(const ThreadGeometry& screw,
+[[gnu::always_inline]] inline int ScrewProfileBody(const ProfileConsts& screw,
                                                    const SectionFrame& f, double z_min,
                                                    double z_max, double* rho, double* z,
                                                    double* drho_dz, double* slope,
                                                    bool* strict) {
-  const double h = 0.5 * screw.pitch, L = screw.length, s = screw.flank_slope();
-  const double kappa = screw.lead_per_radian();
+  const double h = screw.half, L = screw.length, s = screw.slope;
+  const double kappa = screw.kappa;
   // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
   // crest and the root map, padded by half a pitch.
   double u_lo = 0.0, u_hi = L;
@@ -128,8 +127,7 @@ namespace {
   }
   const double phase = f.screw_phase;
   GridRange g;
-  const double inv_pitch = 1.0 / screw.pitch;
-  if (!MakeGridRange(phase, h, 2.0 * inv_pitch, u_lo, u_hi, L, &g)) return 0;
+  if (!MakeGridRange(phase, h, screw.inv_half, u_lo, u_hi, L, &g)) return 0;
   const int n = g.count();
   // z ascending: in every sane pose the screw's axis points out of the hole (s_z ~ -h_z), so
   // z falls with u and the vertices are written from the back.
@@ -143,7 +141,7 @@ namespace {
   if (g.start_on_grid) {
     grid_vertex(g.m_first, g.u_start);
   } else {
-    ScrewVertex(f, kappa, ProfileRadius(screw, inv_pitch, g.u_start - phase), g.u_start,
+    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start,
                 &rho[k], &z[k]);
   }
   slope[sk] = IntervalSlope(g.m_first, s);
@@ -158,7 +156,7 @@ namespace {
   if (g.end_on_grid) {
     grid_vertex(g.m_end, g.u_end);
   } else {
-    ScrewVertex(f, kappa, ProfileRadius(screw, inv_pitch, g.u_end - phase), g.u_end, &rho[k],
+    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &rho[k],
                 &z[k]);
   }
   const bool is_strict = FinishProfile(rho, z, drho_dz, n);
@@ -168,13 +166,19 @@ namespace {
 
 }  // namespace
 
-int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
+int ScrewProfile(const ProfileConsts& screw, const SectionFrame& f, double z_min, double z_max,
                  double* rho, double* z, double* drho_dz, double* slope, bool* strict) {
   return ScrewProfileBody(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
 }
 
+int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
+                 double* rho, double* z, double* drho_dz, double* slope, bool* strict) {
+  return ScrewProfileBody(ProfileConsts(screw), f, z_min, z_max, rho, z, drho_dz, slope,
+                          strict);
+}
+
 #if SCREWSIM_AVX2_KERNEL
-SCREWSIM_TARGET_AVX2 int ScrewProfileAvx2(const ThreadGeometry& screw, const SectionFrame& f,
+SCREWSIM_TARGET_AVX2 int ScrewProfileAvx2(const ProfileConsts& screw, const SectionFrame& f,
                                       double z_min, double z_max, double* rho, double* z,
                                       double* drho_dz, double* slope, bool* strict) {
   return ScrewProfileBody(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
@@ -188,13 +192,13 @@ int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, dou
   const double a = std::max(0.0, z_min), b = std::min(hole.length, z_max);
   if (!(a < b)) return 0;
   GridRange g;
-  const double inv_pitch = 1.0 / hole.pitch;
-  if (!MakeGridRange(lead_phase, h, 2.0 * inv_pitch, a, b, hole.length, &g)) return 0;
+  const ProfileConsts c(hole);
+  if (!MakeGridRange(lead_phase, h, c.inv_half, a, b, hole.length, &g)) return 0;
   const int n = g.count();
   if (first_label != nullptr) *first_label = g.m_first;
   // the hole's axis is h_z, so drho/dz is the flank slope of the grid interval
   rho[0] = g.start_on_grid ? (g.m_first % 2 == 0 ? hole.major_radius : hole.minor_radius)
-                           : ProfileRadius(hole, inv_pitch, g.u_start - lead_phase);
+                           : ProfileRadius(c, g.u_start - lead_phase);
   z[0] = g.u_start;
   drho_dz[0] = IntervalSlope(g.m_first, s);
   int k = 1;
@@ -204,18 +208,18 @@ int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, dou
     drho_dz[k] = IntervalSlope(m, s);
   }
   rho[k] = g.end_on_grid ? (g.m_end % 2 == 0 ? hole.major_radius : hole.minor_radius)
-                         : ProfileRadius(hole, inv_pitch, g.u_end - lead_phase);
+                         : ProfileRadius(c, g.u_end - lead_phase);
   z[k] = g.u_end;
   drho_dz[k] = 0.0;
   return n;
 }
 
-int HoleWindow(const ThreadGeometry& hole, double lead_phase, long full_first, int full_n,
+int HoleWindow(const ProfileConsts& hole, double lead_phase, long full_first, int full_n,
                double z_min, double z_max, int* start, long* first_label) {
-  const double h = 0.5 * hole.pitch;
+  const double h = hole.half;
   const double a = std::max(0.0, z_min), b = std::min(hole.length, z_max);
   if (!(a < b) || full_n < 2) return 0;
-  const double inv_h = 2.0 / hole.pitch;
+  const double inv_h = hole.inv_half;
   // the window's first vertex: grid vertex m_lo when it lies in the hole (vertex m_lo - first
   // of the full profile), else the end z = 0 (vertex 0); its last: grid vertex m_hi, or the
   // end z = depth (the full profile's last vertex). As MakeGridRange: the same arithmetic.

@@ -78,6 +78,10 @@ class ThreadModel {
   double section_angle(int j) const { return kTwoPi * j / settings_.sections; }
   double cos_phi(int j) const { return cos_phi_[j]; }
   double sin_phi(int j) const { return sin_phi_[j]; }
+  // the hole's lead phase kappa phi_j of base section j, in [0, p)
+  double hole_phase(int j) const { return hole_phase_[j]; }
+  const ProfileConsts& screw_consts() const { return screw_consts_; }
+  const ProfileConsts& hole_consts() const { return hole_consts_; }
 
   // Half-width of the axial free play of a concentric, phase-aligned screw (m): the contact
   // starts where the flank gap is smallest, at the hole's minor or the screw's major radius.
@@ -104,7 +108,8 @@ class ThreadModel {
  private:
   ThreadGeometry screw_, hole_;
   ThreadSettings settings_;
-  std::vector<double> cos_phi_, sin_phi_;
+  ProfileConsts screw_consts_, hole_consts_;
+  std::vector<double> cos_phi_, sin_phi_, hole_phase_;
   int hole_stride_ = 0;
   std::vector<double> hole_rho_, hole_z_, hole_k_;
   std::vector<int> hole_count_;

@@ -123,12 +123,13 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
   return v;
 }
 
-// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}).
-// With a hint (see PhaseHint) the angle psi costs a short series instead of an atan2.
-[[gnu::always_inline]] inline SectionFrame MakeSectionFrame(const PoseTerms& p, double cos_phi,
-                                                            double sin_phi,
-                                                            const PhaseHint* hint = nullptr) {
-  SectionFrame f;
+// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}),
+// written over *out (every member). With a hint (see PhaseHint) the angle psi costs a short
+// series instead of an atan2.
+[[gnu::always_inline]] inline void FillSectionFrame(const PoseTerms& p, double cos_phi,
+                                                    double sin_phi, const PhaseHint* hint,
+                                                    SectionFrame* out) {
+  SectionFrame& f = *out;
   // b = R^T e_rho, a = R^T m, c = R^T h_z (rows of R)
   const double bx = cos_phi * p.R[0][0] + sin_phi * p.R[1][0];
   const double by = cos_phi * p.R[0][1] + sin_phi * p.R[1][1];
@@ -198,12 +199,31 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
   f.c_up = cx * upx + cy * upy;
   f.crest = MakeVertexMap(f, p.kappa, p.major_radius);
   f.root = MakeVertexMap(f, p.kappa, p.minor_radius);
+}
+
+// The same, returned.
+[[gnu::always_inline]] inline SectionFrame MakeSectionFrame(const PoseTerms& p, double cos_phi,
+                                                            double sin_phi,
+                                                            const PhaseHint* hint = nullptr) {
+  SectionFrame f;
+  FillSectionFrame(p, cos_phi, sin_phi, hint, &f);
   return f;
 }
 
 // The same, from the geometry and pose.
 SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
                               double sin_phi, const PhaseHint* hint = nullptr);
+
+// A thread's numbers that the profile functions use in every section, worked out once (the
+// same expressions as ThreadGeometry's, so the same bits).
+struct ProfileConsts {
+  double pitch, half, inv_pitch, inv_half, length, slope, kappa, major_radius, minor_radius;
+  explicit ProfileConsts(const ThreadGeometry& g)
+      : pitch(g.pitch), half(0.5 * g.pitch), inv_pitch(1.0 / g.pitch),
+        inv_half(2.0 * inv_pitch), length(g.length), slope(g.flank_slope()),
+        kappa(g.lead_per_radian()), major_radius(g.major_radius),
+        minor_radius(g.minor_radius) {}
+};
 
 // The screw's section vertex for a point (r, u_ax) of its matching half-plane (the
 // formulas of SectionFrame for one point).
@@ -226,11 +246,14 @@ inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_
 // strict (optional): set to whether z is strictly increasing (no zero-length segment).
 int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_min, double z_max,
                  double* rho, double* z, double* drho_dz, double* slope, bool* strict = nullptr);
+// The same from the screw's ProfileConsts (the wrench's sections).
+int ScrewProfile(const ProfileConsts& screw, const SectionFrame& f, double z_min, double z_max,
+                 double* rho, double* z, double* drho_dz, double* slope, bool* strict = nullptr);
 #if SCREWSIM_AVX2_KERNEL
 // The same, compiled for avx2-fma (call only where the CPU has it: ThreadKernel()).
-int ScrewProfileAvx2(const ThreadGeometry& screw, const SectionFrame& f, double z_min,
-                   double z_max, double* rho, double* z, double* drho_dz, double* slope,
-                   bool* strict = nullptr);
+int ScrewProfileAvx2(const ProfileConsts& screw, const SectionFrame& f, double z_min,
+                     double z_max, double* rho, double* z, double* drho_dz, double* slope,
+                     bool* strict = nullptr);
 #endif
 
 // Writes the hole's section polyline at angle phi (kappa phi = lead_phase in [0, p)), z
@@ -245,7 +268,7 @@ int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, dou
 // z_max = inf: full_n vertices, first label full_first) that HoleProfile(hole, lead_phase,
 // z_min, z_max) would write: its vertices are the full profile's [*start, *start + n), the
 // same numbers bit for bit. Returns n (0: nothing to write); *first_label as HoleProfile's.
-int HoleWindow(const ThreadGeometry& hole, double lead_phase, long full_first, int full_n,
+int HoleWindow(const ProfileConsts& hole, double lead_phase, long full_first, int full_n,
                double z_min, double z_max, int* start, long* first_label);
 
 // Upper bound of the vertices either profile function writes for a thread of this length.
