@@ -136,6 +136,28 @@ def section_cost(repeats: int) -> None:
         f"cost per thread: mean {mean * 1e9:.1f} ns, spread +-{spread * 100:.0f} % "
         f"(target +-25 %); per thread-section {mean / ThreadModel(ThreadGeometry.paper()).sections * 1e9:.1f} ns"
     )
+    print_affine_fit((2, 8, 32, 128), per_thread, ThreadModel(ThreadGeometry.paper()).sections)
+
+
+def affine_fit(threads, per_thread) -> tuple[float, float]:
+    """(fixed, per_thread) of the cost model t(n) = fixed + n * per_thread, least squares on
+    the cost per thread t(n) / n = per_thread + fixed / n (so each count weighs the same)."""
+    n = np.asarray(threads, float)
+    A = np.column_stack([1.0 / n, np.ones_like(n)])
+    (fixed, slope), *_ = np.linalg.lstsq(A, np.asarray(per_thread, float), rcond=None)
+    return float(fixed), float(slope)
+
+
+def print_affine_fit(threads, per_thread, sections: int) -> None:
+    """The fit's two parts, and the ratio the +-25 % target needs: with t(n) = F + b n, the
+    spread of t(n) / n over 2, 8, 32, 128 threads is 0.246 r / (1 + 0.166 r), r = F / b, so
+    +-25 % needs r <= 1.22."""
+    fixed, slope = affine_fit(threads, per_thread)
+    r = fixed / slope
+    print(
+        f"fit t(n) = F + b n: F = {fixed * 1e6:.2f} us per wrench ({fixed / sections * 1e9:.0f} ns "
+        f"per section), b = {slope * 1e9:.0f} ns per thread; F / b = {r:.2f} (+-25 % needs <= 1.22)"
+    )
 
 
 def against_reference_and_mujoco(repeats: int) -> None:

@@ -4,7 +4,7 @@
 #
 #   bash benchmarks/bench_wrench_cpp.sh [SECTIONS [REFINE [ROUNDS]]]   # default 10 8 5
 #   CALLGRIND=1 bash benchmarks/bench_wrench_cpp.sh 10 8               # instructions per wrench
-#   SCREWSIM_THREAD_KERNEL=baseline bash benchmarks/bench_wrench_cpp.sh  # the SSE2 kernel
+#   SCREWSIM_THREAD_KERNEL=auto bash benchmarks/bench_wrench_cpp.sh  # avx2-fma where the CPU has it (unset: baseline)
 #
 # Per thread count: the best time per wrench over ROUNDS runs of the harness (each the best of
 # 400 batches), and the spread of the cost per thread over 2 / 8 / 32 / 128 threads as
@@ -48,7 +48,7 @@ g++ -O3 -std=gnu++17 -DEIGEN_MPL2_ONLY -I "$ROOT/cpp/include" -I "$EIGEN" -I "$M
   "$ROOT/benchmarks/cpp/wrench_harness.cpp" "$ROOT"/cpp/src/thread/*.cpp -o "$BIN"
 "$BIN" 1 1 "$SECTIONS" "$REFINE" >/dev/null  # the model's own checks (sections, refine)
 echo "thread wrench in C++, $SECTIONS sections x refine $REFINE (best of $ROUNDS runs;" \
-  "kernel: SCREWSIM_THREAD_KERNEL=${SCREWSIM_THREAD_KERNEL:-auto}):"
+  "kernel: SCREWSIM_THREAD_KERNEL=${SCREWSIM_THREAD_KERNEL:-unset, so baseline}):"
 if [ "${CALLGRIND:-0}" = 1 ]; then
   for n in 1 2 16 128; do
     out=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" "$n" 5 "$SECTIONS" \
@@ -67,6 +67,10 @@ for n in 1 2 8 16 32 128; do
   echo "$n $best"
 done | awk '{pt = $2 / $1 * 1000; printf "%4d threads %8.3f us %7.1f ns/thread\n", $1, $2, pt
   if ($1 == 2 || $1 == 8 || $1 == 32 || $1 == 128) { s += pt; c++; if (pt > mx) mx = pt
-    if (mn == 0 || pt < mn) mn = pt } }
+    if (mn == 0 || pt < mn) mn = pt
+    x = 1 / $1; sx += x; sxx += x * x; sy += pt; sxy += x * pt } }  # t/n = b + F/n
   END { m = s / c; printf "cost per thread over 2..128: mean %.0f ns, spread +-%.0f %%\n", m,
-    (mx - mn) / 2 / m * 100 }'
+    (mx - mn) / 2 / m * 100
+    F = (c * sxy - sx * sy) / (c * sxx - sx * sx); b = (sy - F * sx) / c
+    printf "fit t(n) = F + b n over 2..128: F = %.0f ns per wrench, b = %.0f ns per thread," \
+      " F / b = %.2f (+-25 %% needs <= 1.22)\n", F, b, F / b }'
