@@ -132,11 +132,12 @@ def section_cost(repeats: int) -> None:
         print(f"{n:8d} {m.sections:8d} {t * 1e6:10.2f} {t / n * 1e9:10.1f} {pieces:7d}")
     mean = np.mean(per_thread)
     spread = (max(per_thread) - min(per_thread)) / 2 / mean
+    sections = ThreadModel(ThreadGeometry.paper()).sections
     print(
         f"cost per thread: mean {mean * 1e9:.1f} ns, spread +-{spread * 100:.0f} % "
-        f"(target +-25 %); per thread-section {mean / ThreadModel(ThreadGeometry.paper()).sections * 1e9:.1f} ns"
+        f"(target +-25 %); per thread-section {mean / sections * 1e9:.1f} ns"
     )
-    print_affine_fit((2, 8, 32, 128), per_thread, ThreadModel(ThreadGeometry.paper()).sections)
+    print_affine_fit((2, 8, 32, 128), per_thread, sections)
 
 
 def affine_fit(threads, per_thread) -> tuple[float, float]:

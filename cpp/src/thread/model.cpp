@@ -628,10 +628,6 @@ template <bool kAvx2>
               (fp.v_s.squaredNorm() > 0.0 || fp.w_s.squaredNorm() > 0.0);
 
   ForceSums sums;
-  auto flush = [&](PieceCollector* c) {
-    AddForces<kAvx2>(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
-    c->n = 0;
-  };
   // the batch buffers (plain elements, and the sub-sections' when refining)
   PieceCollector pc;
   auto use_batch = [&](PieceCollector* c) {
@@ -641,6 +637,10 @@ template <bool kAvx2>
     c->areas = data->piece_area.data();
     c->normal = data->piece_normal.data();
     c->g = data->piece_slope.data();
+  };
+  auto flush = [&](PieceCollector* c) {
+    AddForces<kAvx2>(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
+    c->n = 0;
   };
   pc.slope = data->screw_slope.data();
   pc.seg_z = data->screw_z.data();
