@@ -71,6 +71,8 @@ struct PieceCollector {
   long hole_first = 0;  // label of the hole profile's segment 0
   int labels = 0, section_index = 0;
   double* gap_row = nullptr;              // base: per label, the largest penetration
+  int* gap_lo = nullptr;  // base: the labels [*gap_lo, *gap_hi] of gap_row that the sweep wrote
+  int* gap_hi = nullptr;
   const unsigned char* keep_row = nullptr;  // sub: per label, refined in this interval
   // the region being accumulated
   int first_seg = -1, last_seg = -1, first_hole = 0, last_hole = 0;
@@ -98,10 +100,14 @@ struct PieceCollector {
   // base: after a section's sweep, which wrote its gaps (GapRecord::seg = gap_row +
   // hole_first + kLabelOffset, indexed by the hole segment: a base section's segments are
   // flanks in [0, labels), ThreadData), the labels it met
+  // (every one from first to last: a hole profile's z is strictly increasing, so the sweep
+  // steps through its segments one by one)
   void SawGaps(const GapRecord& g) {
     if (g.first < 0) return;
-    used_lo = std::min(used_lo, static_cast<int>(hole_first + g.first + kLabelOffset));
-    used_hi = std::max(used_hi, static_cast<int>(hole_first + g.last + kLabelOffset));
+    *gap_lo = static_cast<int>(hole_first + g.first + kLabelOffset);
+    *gap_hi = static_cast<int>(hole_first + g.last + kLabelOffset);
+    used_lo = std::min(used_lo, *gap_lo);
+    used_hi = std::max(used_hi, *gap_hi);
   }
 
   void EndRegion() {
@@ -161,12 +167,19 @@ struct PieceCollector {
 struct RefineFlags {
   int N, M, m_lo, m_hi;
   const double* gap;
-  const unsigned char* contact;
+  const int *gap_lo, *gap_hi;  // per section: the labels its sweep wrote (the rest: -inf)
+  const uint64_t* contact;  // per label, W words: bit j of the label's words = contact at j
+  int W;
   const int* count;  // per label: the sections with contact
   unsigned char* flag;
   int *lo, *hi;
 
   size_t row(int j) const { return static_cast<size_t>(j) * M; }
+  // the largest penetration of label m in section j, -inf where the flank is not in it
+  double gap_at(int j, int m) const {
+    return m >= gap_lo[j] && m <= gap_hi[j] ? gap[row(j) + m]
+                                            : -std::numeric_limits<double>::infinity();
+  }
   // label m of a section in [0, N), seen at the unwrapped section i (a turn or two off):
   // label m + 2 floor(i / N) of section i mod N
   int at(int m, int i, int* jj) const {
@@ -176,7 +189,10 @@ struct RefineFlags {
     *jj = i;
     return m + 2 * w;
   }
-  bool contact_at(int j, int m) const { return m >= 0 && m < M && contact[row(j) + m] != 0; }
+  bool contact_at(int j, int m) const {
+    return m >= 0 && m < M &&
+           ((contact[static_cast<size_t>(m) * W + (j >> 6)] >> (j & 63)) & 1) != 0;
+  }
   // m - 1, m or m + 1 in contact at the unwrapped section i
   bool touching(int m, int i) const {
     int jj;
@@ -194,6 +210,42 @@ struct RefineFlags {
       hi[jj] = std::max(hi[jj], x);
     }
   }
+  // how many sections from the unwrapped section i0 on, in direction step, touch label m
+  // (touching), counted up to N / 2 + 1
+  int RunLength(int m, int i0, int step) const {
+    const int cap = N / 2 + 1;
+    if (W != 1) {
+      int run = 0;
+      while (run < cap && touching(m, i0 + step * run)) ++run;
+      return run;
+    }
+    // one word per label: the sections touching label mm are the bits of
+    // near(mm) = c(mm - 1) | c(mm) | c(mm + 1); the run goes through at most one wrap (i0 in
+    // [0, N], cap <= N), to label m + 2 (up) or m - 2 (down)
+    auto word = [&](int x) { return x >= 0 && x < M ? contact[x] : uint64_t{0}; };
+    auto near = [&](int mm) {
+      return mm >= 0 && mm < M ? word(mm - 1) | word(mm) | word(mm + 1) : uint64_t{0};
+    };
+    // the number of consecutive ones of x from bit 0 up
+    auto ones_up = [](uint64_t x) { return ~x == 0 ? 64 : __builtin_ctzll(~x); };
+    int run;
+    if (step > 0) {  // sections i0 .. N - 1 of label m, then 0 .. of label m + 2
+      run = i0 < N ? std::min(ones_up(near(m) >> i0), N - i0) : 0;
+      if (i0 + run == N && run < cap) run += std::min(ones_up(near(m + 2)), N);
+    } else {  // sections i0 .. 0 of label m (i0 < N), then N - 1 .. of label m - 2
+      run = std::min(ones_up(BitReverse(near(m)) >> (63 - i0)), i0 + 1);
+      if (run == i0 + 1 && run < cap) {
+        run += std::min(ones_up(BitReverse(near(m - 2)) >> (64 - N)), N);
+      }
+    }
+    return std::min(run, cap);
+  }
+  static uint64_t BitReverse(uint64_t x) {
+    x = ((x >> 1) & 0x5555555555555555ull) | ((x & 0x5555555555555555ull) << 1);
+    x = ((x >> 2) & 0x3333333333333333ull) | ((x & 0x3333333333333333ull) << 2);
+    x = ((x >> 4) & 0x0F0F0F0F0F0F0F0Full) | ((x & 0x0F0F0F0F0F0F0F0Full) << 4);
+    return __builtin_bswap64(x);
+  }
   // label m's contact changes between sections j and j + 1 (label m + 2 at section 0 when
   // j = N - 1): refine its whole run, unless it goes more than half round
   void Run(int j, int m) {
@@ -201,8 +253,7 @@ struct RefineFlags {
     const bool b = j == N - 1 ? contact_at(0, m + 2) : contact_at(j + 1, m);
     if (a == b) return;
     const int step = b ? 1 : -1, i0 = b ? j + 1 : j;
-    int run = 0;
-    while (run <= N / 2 && touching(m, i0 + step * run)) ++run;
+    const int run = RunLength(m, i0, step);
     if (run > N / 2) return;  // a long run: its ends are smooth enough
     for (int k = -1; k <= run; ++k) {
       const int i = i0 + step * k;
@@ -215,9 +266,18 @@ struct RefineFlags {
     // a change inside the turn needs a label in contact in some sections but not all
     for (int m = a; m <= b; ++m) {
       if (count[m] == 0 || count[m] == N) continue;
-      for (int j = 0; j + 1 < N; ++j) Run(j, m);
+      if (W == 1) {  // the changes j -> j + 1 (j < N - 1) are the set bits of c ^ (c >> 1)
+        const uint64_t c = contact[m];
+        uint64_t d = (c ^ (c >> 1)) & ((uint64_t{1} << (N - 1)) - 1);
+        for (; d != 0; d &= d - 1) Run(__builtin_ctzll(d), m);
+      } else {
+        for (int j = 0; j + 1 < N; ++j) Run(j, m);
+      }
     }
-    for (int m = a; m <= b; ++m) Run(N - 1, m);
+    // and across the wrap, label m at section N - 1 against label m + 2 at section 0
+    for (int m = a; m <= b; ++m) {
+      if (contact_at(N - 1, m) != contact_at(0, m + 2)) Run(N - 1, m);
+    }
   }
   void Gaps() {
     const double ninf = -std::numeric_limits<double>::infinity();
@@ -227,10 +287,6 @@ struct RefineFlags {
       const int jr = (j + 1) % N, sr = j == N - 1 ? 2 : 0;
       const int jp = j == 0 ? N - 1 : j - 1, sp = j == 0 ? -2 : 0;
       const int jn = (j + 2) % N, sn = j + 2 >= N ? 2 : 0;
-      const double* gl_row = gap + row(j);
-      const double* gr_row = gap + row(jr);
-      const double* gp_row = gap + row(jp);
-      const double* gn_row = gap + row(jn);
       for (int m = a; m <= b; ++m) {
         const int mr = m + sr;
         if (contact_at(j, m) || contact_at(jr, mr)) continue;
@@ -238,13 +294,12 @@ struct RefineFlags {
         // from the neighbouring sections reaches zero; a flank that a profile's end leaves
         // inside the interval has a gap at one end only, and its trend comes from the
         // neighbouring section on that side)
-        const double gl = gl_row[m], gr = mr < M ? gr_row[mr] : ninf;
+        const double gl = gap_at(j, m), gr = gap_at(jr, mr);
         const bool fl = gl > ninf, fr = gr > ninf;
         if (!(fl || fr)) continue;
         double slope = fl && fr ? std::abs(gr - gl) : 0.0;
         const int mp = m + sp, mn = m + sn;
-        const double gp = (mp >= 0 && mp < M) ? gp_row[mp] : ninf;
-        const double gn = (mn >= 0 && mn < M) ? gn_row[mn] : ninf;
+        const double gp = gap_at(jp, mp), gn = gap_at(jn, mn);
         if (fl && gp > ninf) slope = std::max(slope, std::abs(gl - gp));
         if (fr && gn > ninf) slope = std::max(slope, std::abs(gn - gr));
         if (!(std::max(gl, gr) + slope > 0.0)) continue;
@@ -432,6 +487,20 @@ template <bool kAvx2>
   return ScrewProfile(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
 }
 
+// The kernel's FillSectionFrames.
+template <bool kAvx2>
+[[gnu::always_inline]] inline void KernelFrames(const PoseTerms& p, const double* cos_phi,
+                                                const double* sin_phi, int n, double d,
+                                                double cos_d, double sin_d, SectionFrame* out) {
+#if SCREWSIM_AVX2_KERNEL
+  if constexpr (kAvx2) {
+    FillSectionFramesAvx2(p, cos_phi, sin_phi, n, d, cos_d, sin_d, out);
+    return;
+  }
+#endif
+  FillSectionFrames(p, cos_phi, sin_phi, n, d, cos_d, sin_d, out);
+}
+
 // Records each region's polygon, area and centroid (for CalcThreadSection).
 struct RegionRecorder {
   ThreadSection* out;
@@ -589,7 +658,10 @@ ThreadData::ThreadData(const ThreadModel& model) {
     labels = 2 * static_cast<int>(std::ceil(model.hole().length / model.hole().pitch)) +
              2 * kLabelOffset + 4;
     gap.resize(static_cast<size_t>(N) * labels);
-    contact.resize(static_cast<size_t>(N) * labels);
+    gap_lo.resize(N);
+    gap_hi.resize(N);
+    contact_words = (N + 63) / 64;
+    contact.resize(static_cast<size_t>(contact_words) * labels);
     flag.resize(static_cast<size_t>(N) * labels);
     contact_count.resize(labels);
     flag_lo.resize(N);
@@ -658,8 +730,7 @@ template <bool kAvx2>
     pc.g = data->base_slope.data();
     pc.label = data->base_label.data();
     pc.section = data->base_section.data();
-    std::fill(data->gap.begin(), data->gap.end(), -std::numeric_limits<double>::infinity());
-    std::fill(data->contact.begin(), data->contact.end(), 0);
+    std::fill(data->contact.begin(), data->contact.end(), uint64_t{0});
     std::fill(data->contact_count.begin(), data->contact_count.end(), 0);
   } else {
     pc.mode = PieceCollector::kPlain;
@@ -674,21 +745,14 @@ template <bool kAvx2>
   double* hr = data->hole_rho.data();
   double* hz = data->hole_z.data();
   double* hk = data->hole_k.data();
-  // The base sections' frames first, all of them: they depend on each other only through the
-  // short chain of phase hints (each guesses its screw phase from the previous one, turned by
-  // the spacing), so the CPU overlaps their chains of divisions and square roots.
+  // The base sections' frames first, all of them, two at a time (FillSectionFrames): they
+  // depend on each other only through the short chain of phase hints (each guesses its screw
+  // phase from the previous one, turned by the spacing).
   const PoseTerms pose(screw, X_hs);
   SectionFrame* frames = data->frames.data();
   {
-    PhaseHint hint;
     const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
-    for (int j = 0; j < N; ++j) {
-      SectionFrame& f = frames[j];
-      FillSectionFrame(pose, model.cos_phi(j), model.sin_phi(j), j > 0 ? &hint : nullptr, &f);
-      hint.angle = f.psi - dphi;
-      hint.cos = f.u_x * cos_d + f.u_y * sin_d;
-      hint.sin = f.u_y * cos_d - f.u_x * sin_d;
-    }
+    KernelFrames<kAvx2>(pose, model.cos_phis(), model.sin_phis(), N, dphi, cos_d, sin_d, frames);
   }
   const bool stored_holes = model.stores_hole_sections();
   const ProfileConsts &screw_c = model.screw_consts(), &hole_c = model.hole_consts();
@@ -754,6 +818,10 @@ template <bool kAvx2>
     if (refining) {
       pc.section_index = j;
       pc.gap_row = data->gap.data() + static_cast<size_t>(j) * M;
+      pc.gap_lo = data->gap_lo.data() + j;
+      pc.gap_hi = data->gap_hi.data() + j;
+      *pc.gap_lo = 1;  // none written unless the sweep runs
+      *pc.gap_hi = 0;
     }
     run_section(frames[j], model.hole_phase(j), 0.0, hole.length,
                 stored_holes ? j : -1);
@@ -772,14 +840,17 @@ template <bool kAvx2>
     double* mr = data->base_mr.data();
     // the flanks in contact: those of the elements (each a strip's, so SawGaps has put
     // it in [used_lo, used_hi])
-    unsigned char* contact = data->contact.data();
+    uint64_t* contact = data->contact.data();
     int* count = data->contact_count.data();
+    const int W = data->contact_words;
     for (int i = 0; i < nb; ++i) {
       const int m = data->base_label[i];
       if (!(m >= 0 && m < M)) continue;
-      unsigned char& c = contact[static_cast<size_t>(data->base_section[i]) * M + m];
-      if (!c) ++count[m];
-      c = 1;
+      const int j = data->base_section[i];
+      uint64_t& c = contact[static_cast<size_t>(m) * W + (j >> 6)];
+      const uint64_t bit = uint64_t{1} << (j & 63);
+      count[m] += (c & bit) == 0;
+      c |= bit;
     }
     // Only flanks in contact in fewer than N sections can be flagged (a flagged run stops
     // where neither the flank nor its neighbours touch): when those carry less than
@@ -803,8 +874,9 @@ template <bool kAvx2>
     std::fill(lo, lo + N, M);
     std::fill(hi, hi + N, -1);
     if (refine_any) {
-      RefineFlags rf{N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->contact.data(),
-                     data->contact_count.data(), flag, lo, hi};
+      RefineFlags rf{N, M, pc.used_lo, pc.used_hi, data->gap.data(), data->gap_lo.data(),
+                     data->gap_hi.data(), data->contact.data(),
+                     W, data->contact_count.data(), flag, lo, hi};
       rf.Runs();
       // worth it only where the flagged flanks carry a good part of the load (none flagged:
       // only where there is no load at all, for the gaps' flags below)

@@ -98,6 +98,123 @@ bool FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
 
 }  // namespace
 
+namespace {
+
+// FillFrameGeometry for sections j and j + 1 at once: the same expressions on each lane.
+// False (nothing written) where a lane's screw axis is normal to its plane (FillFrameGeometry's
+// fallback, left to it).
+[[gnu::always_inline]] inline bool FillFrameGeometryPair(const PoseTerms& p,
+                                                         const double* cos_phi,
+                                                         const double* sin_phi,
+                                                         SectionFrame* out) {
+  using P = Eigen::Array2d;
+  const P c = Eigen::Map<const P>(cos_phi), s = Eigen::Map<const P>(sin_phi);
+  const P bx = c * p.R[0][0] + s * p.R[1][0];
+  const P by = c * p.R[0][1] + s * p.R[1][1];
+  const P bz = c * p.R[0][2] + s * p.R[1][2];
+  const P ax = -s * p.R[0][0] + c * p.R[1][0];
+  const P ay = -s * p.R[0][1] + c * p.R[1][1];
+  const P az = -s * p.R[0][2] + c * p.R[1][2];
+  const double cx = p.R[2][0], cy = p.R[2][1], cz = p.R[2][2];
+  P ux = ay, uy = -ax;
+  const P nrm = (ux * ux + uy * uy).sqrt();
+  if ((nrm < 1e-12).any()) return false;
+  const P inv_nrm = 1.0 / nrm;
+  ux = ux * inv_nrm;
+  uy = uy * inv_nrm;
+  const Eigen::Array<bool, 2, 1> flip = bx * ux + by * uy < 0.0;
+  ux = flip.select(-ux, ux);
+  uy = flip.select(-uy, uy);
+  const P upx = -uy, upy = ux;
+  const P m_t = -s * p.tx + c * p.ty;
+  const P e_t = c * p.tx + s * p.ty;
+  const P a_up = ax * upx + ay * upy;
+  const P b_u = bx * ux + by * uy;
+  const P b_up = bx * upx + by * upy;
+  const P c_u = cx * ux + cy * uy;
+  const P c_up = cx * upx + cy * upy;
+  for (int k = 0; k < 2; ++k) {
+    SectionFrame& f = out[k];
+    f.b = Vector3(bx[k], by[k], bz[k]);
+    f.c = Vector3(cx, cy, cz);
+    f.u_x = ux[k];
+    f.u_y = uy[k];
+    f.m_t = m_t[k];
+    f.e_t = e_t[k];
+    f.t_z = p.tz;
+    f.a_z = az[k];
+    f.a_up = a_up[k];
+    f.b_u = b_u[k];
+    f.b_z = bz[k];
+    f.b_up = b_up[k];
+    f.c_u = c_u[k];
+    f.c_z = cz;
+    f.c_up = c_up[k];
+  }
+  // MakeVertexMap's, for r = c1 (crest) and c2 (root)
+  for (int w = 0; w < 2; ++w) {
+    const double r = w == 0 ? p.major_radius : p.minor_radius;
+    const P den = r * a_up + p.kappa * az;
+    const Eigen::Array<bool, 2, 1> ok = den.abs() > 0.1 * r;
+    const P inv = -1.0 / den;
+    const P d0 = ok.select(m_t * inv, 0.0), d1 = ok.select(az * inv, 0.0);
+    const P tb = r * b_up + p.kappa * bz, tc = r * c_up + p.kappa * cz;
+    const P rho0 = e_t + r * b_u + d0 * tb, rho1 = bz + d1 * tb, rho2 = -0.5 * r * b_u;
+    const P z0 = p.tz + r * c_u + d0 * tc, z1 = cz + d1 * tc, z2 = -0.5 * r * c_u;
+    for (int k = 0; k < 2; ++k) {
+      SectionFrame::VertexMap& v = w == 0 ? out[k].crest : out[k].root;
+      v.d0 = d0[k];
+      v.d1 = d1[k];
+      v.rho0 = rho0[k];
+      v.rho1 = rho1[k];
+      v.rho2 = rho2[k];
+      v.z0 = z0[k];
+      v.z1 = z1[k];
+      v.z2 = z2[k];
+    }
+  }
+  return true;
+}
+
+[[gnu::always_inline]] inline void FillSectionFramesBody(const PoseTerms& p,
+                                                         const double* cos_phi,
+                                                         const double* sin_phi, int n, double d,
+                                                         double cos_d, double sin_d,
+                                                         SectionFrame* out) {
+  int j = 0;
+  for (; j + 2 <= n; j += 2) {
+    if (!FillFrameGeometryPair(p, cos_phi + j, sin_phi + j, out + j)) {
+      FillFrameGeometry(p, cos_phi[j], sin_phi[j], out + j);
+      FillFrameGeometry(p, cos_phi[j + 1], sin_phi[j + 1], out + j + 1);
+    }
+  }
+  if (j < n) FillFrameGeometry(p, cos_phi[j], sin_phi[j], out + j);
+  // the phases: each section's hint is the one before turned by d
+  PhaseHint hint;
+  for (j = 0; j < n; ++j) {
+    SectionFrame& f = out[j];
+    FillFramePhase(p, j > 0 ? &hint : nullptr, &f);
+    hint.angle = f.psi - d;
+    hint.cos = f.u_x * cos_d + f.u_y * sin_d;
+    hint.sin = f.u_y * cos_d - f.u_x * sin_d;
+  }
+}
+
+}  // namespace
+
+void FillSectionFrames(const PoseTerms& p, const double* cos_phi, const double* sin_phi, int n,
+                       double d, double cos_d, double sin_d, SectionFrame* out) {
+  FillSectionFramesBody(p, cos_phi, sin_phi, n, d, cos_d, sin_d, out);
+}
+
+#if SCREWSIM_AVX2_KERNEL
+SCREWSIM_TARGET_AVX2 void FillSectionFramesAvx2(const PoseTerms& p, const double* cos_phi,
+                                                const double* sin_phi, int n, double d,
+                                                double cos_d, double sin_d, SectionFrame* out) {
+  FillSectionFramesBody(p, cos_phi, sin_phi, n, d, cos_d, sin_d, out);
+}
+#endif
+
 SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
                               double sin_phi, const PhaseHint* hint) {
   return MakeSectionFrame(PoseTerms(screw, X_hs), cos_phi, sin_phi, hint);

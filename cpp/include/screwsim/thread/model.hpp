@@ -32,6 +32,7 @@
 // turns); no allocation after the ThreadData is made.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -78,6 +79,8 @@ class ThreadModel {
   double section_angle(int j) const { return kTwoPi * j / settings_.sections; }
   double cos_phi(int j) const { return cos_phi_[j]; }
   double sin_phi(int j) const { return sin_phi_[j]; }
+  const double* cos_phis() const { return cos_phi_.data(); }  // [sections()]
+  const double* sin_phis() const { return sin_phi_.data(); }
   // the hole's lead phase kappa phi_j of base section j, in [0, p)
   double hole_phase(int j) const { return hole_phase_[j]; }
   const ProfileConsts& screw_consts() const { return screw_consts_; }
@@ -132,10 +135,16 @@ struct ThreadData {
   std::vector<int> base_label, base_section;
   int base_capacity = 0;
   // per base section j and hole flank label m (index j * labels + m + kLabelOffset): the
-  // largest penetration d (-inf where the flank is not in the section), contact, refinement
+  // largest penetration d (written for the labels [gap_lo[j], gap_hi[j]] that section j's
+  // sweep met; the flank is not in the section elsewhere), refinement
   int labels = 0;
   std::vector<double> gap;
-  std::vector<unsigned char> contact, flag;
+  std::vector<int> gap_lo, gap_hi;
+  std::vector<unsigned char> flag;
+  // per label m, contact_words words: bit j (word j / 64) set where the flank touches in
+  // base section j
+  int contact_words = 0;
+  std::vector<uint64_t> contact;
   std::vector<int> flag_lo, flag_hi;  // per interval: the flagged labels' index range
   std::vector<int> contact_count;     // per label: the base sections with contact
 };
