@@ -487,20 +487,6 @@ template <bool kAvx2>
   return ScrewProfile(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
 }
 
-// The kernel's FillSectionFrames.
-template <bool kAvx2>
-[[gnu::always_inline]] inline void KernelFrames(const PoseTerms& p, const double* cos_phi,
-                                                const double* sin_phi, int n, double d,
-                                                double cos_d, double sin_d, SectionFrame* out) {
-#if SCREWSIM_AVX2_KERNEL
-  if constexpr (kAvx2) {
-    FillSectionFramesAvx2(p, cos_phi, sin_phi, n, d, cos_d, sin_d, out);
-    return;
-  }
-#endif
-  FillSectionFrames(p, cos_phi, sin_phi, n, d, cos_d, sin_d, out);
-}
-
 // Records each region's polygon, area and centroid (for CalcThreadSection).
 struct RegionRecorder {
   ThreadSection* out;
@@ -745,21 +731,29 @@ template <bool kAvx2>
   double* hr = data->hole_rho.data();
   double* hz = data->hole_z.data();
   double* hk = data->hole_k.data();
-  // The base sections' frames first, all of them, two at a time (FillSectionFrames): they
-  // depend on each other only through the short chain of phase hints (each guesses its screw
-  // phase from the previous one, turned by the spacing).
+  // The base sections' frames first, all of them: they depend on each other only through the
+  // short chain of phase hints (each guesses its screw phase from the previous one, turned by
+  // the spacing), so the CPU overlaps their chains of divisions and square roots.
   const PoseTerms pose(screw, X_hs);
   SectionFrame* frames = data->frames.data();
   {
+    PhaseHint hint;
     const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
-    KernelFrames<kAvx2>(pose, model.cos_phis(), model.sin_phis(), N, dphi, cos_d, sin_d, frames);
+    for (int j = 0; j < N; ++j) {
+      SectionFrame& f = frames[j];
+      FillSectionFrame(pose, model.cos_phi(j), model.sin_phi(j), j > 0 ? &hint : nullptr, &f);
+      hint.angle = f.psi - dphi;
+      hint.cos = f.u_x * cos_d + f.u_y * sin_d;
+      hint.sin = f.u_y * cos_d - f.u_x * sin_d;
+    }
   }
   const bool stored_holes = model.stores_hole_sections();
   const ProfileConsts &screw_c = model.screw_consts(), &hole_c = model.hole_consts();
   // one section: its profiles within [z_lo, z_hi] and the sweep
   // stored: the base section's index when the model stores its hole profile, else -1
+  // (inlined into both of its loops: a call cost ~40 instructions per section)
   auto run_section = [&](const SectionFrame& frame, double lam, double z_lo, double z_hi,
-                         int stored) {
+                         int stored) __attribute__((always_inline)) {
     bool strict = false;
     const int ns =
         KernelScrewProfile<kAvx2>(screw_c, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);

@@ -79,8 +79,6 @@ class ThreadModel {
   double section_angle(int j) const { return kTwoPi * j / settings_.sections; }
   double cos_phi(int j) const { return cos_phi_[j]; }
   double sin_phi(int j) const { return sin_phi_[j]; }
-  const double* cos_phis() const { return cos_phi_.data(); }  // [sections()]
-  const double* sin_phis() const { return sin_phi_.data(); }
   // the hole's lead phase kappa phi_j of base section j, in [0, p)
   double hole_phase(int j) const { return hole_phase_[j]; }
   const ProfileConsts& screw_consts() const { return screw_consts_; }

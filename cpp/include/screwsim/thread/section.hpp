@@ -123,39 +123,12 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
   return v;
 }
 
-// The angle psi of the frame's radial direction (u_x, u_y) and its screw phase, with or
-// without a hint (see PhaseHint).
-[[gnu::always_inline]] inline void FillFramePhase(const PoseTerms& p, const PhaseHint* hint,
-                                                  SectionFrame* out) {
-  SectionFrame& f = *out;
-  // psi = atan2(u_y, u_x); near a guess, as the guess plus asin of the small cross product
-  // (a series: |x| < 0.02 leaves terms below 1e-27)
-  double psi;
-  const double cr = hint ? hint->cos * f.u_y - hint->sin * f.u_x : 1.0;
-  const double dt = hint ? hint->cos * f.u_x + hint->sin * f.u_y : -1.0;
-  if (hint && dt > 0.0 && std::abs(cr) < 0.02) {
-    const double x2 = cr * cr;
-    // |x| < 1e-4 (a screw within ~0.01 rad of the hole's axis): the x^7 term is below 1e-29
-    const double series =
-        x2 < 1e-8 ? 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40))
-                  : 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
-                    x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
-    psi = hint->angle + cr * series;
-    if (psi > kPi) psi -= kTwoPi;
-    if (psi < -kPi) psi += kTwoPi;
-  } else {
-    psi = std::atan2(f.u_y, f.u_x);
-  }
-  f.psi = psi;
-  double phase = p.kappa * psi;  // in [-p/2, p/2]
-  if (phase < 0.0) phase += p.pitch;
-  if (phase >= p.pitch) phase -= p.pitch;
-  f.screw_phase = phase;
-}
-
-// Everything of the frame but psi and the screw phase (FillSectionFrame).
-[[gnu::always_inline]] inline void FillFrameGeometry(const PoseTerms& p, double cos_phi,
-                                                     double sin_phi, SectionFrame* out) {
+// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}),
+// written over *out (every member). With a hint (see PhaseHint) the angle psi costs a short
+// series instead of an atan2.
+[[gnu::always_inline]] inline void FillSectionFrame(const PoseTerms& p, double cos_phi,
+                                                    double sin_phi, const PhaseHint* hint,
+                                                    SectionFrame* out) {
   SectionFrame& f = *out;
   // b = R^T e_rho, a = R^T m, c = R^T h_z (rows of R)
   const double bx = cos_phi * p.R[0][0] + sin_phi * p.R[1][0];
@@ -188,8 +161,31 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
     uy = -uy;
   }
   const double upx = -uy, upy = ux;  // u_perp = s_z x u
+  // psi = atan2(uy, ux); near a guess, as the guess plus asin of the small cross product
+  // (a series: |x| < 0.02 leaves terms below 1e-27)
+  double psi;
+  const double cr = hint ? hint->cos * uy - hint->sin * ux : 1.0;
+  const double dt = hint ? hint->cos * ux + hint->sin * uy : -1.0;
+  if (hint && dt > 0.0 && std::abs(cr) < 0.02) {
+    const double x2 = cr * cr;
+    // |x| < 1e-4 (a screw within ~0.01 rad of the hole's axis): the x^7 term is below 1e-29
+    const double series =
+        x2 < 1e-8 ? 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40))
+                  : 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
+                    x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
+    psi = hint->angle + cr * series;
+    if (psi > kPi) psi -= kTwoPi;
+    if (psi < -kPi) psi += kTwoPi;
+  } else {
+    psi = std::atan2(uy, ux);
+  }
+  f.psi = psi;
   f.u_x = ux;
   f.u_y = uy;
+  double phase = p.kappa * psi;  // in [-p/2, p/2]
+  if (phase < 0.0) phase += p.pitch;
+  if (phase >= p.pitch) phase -= p.pitch;
+  f.screw_phase = phase;
   f.m_t = -sin_phi * p.tx + cos_phi * p.ty;
   f.e_t = cos_phi * p.tx + sin_phi * p.ty;
   f.t_z = p.tz;
@@ -204,27 +200,6 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
   f.crest = MakeVertexMap(f, p.kappa, p.major_radius);
   f.root = MakeVertexMap(f, p.kappa, p.minor_radius);
 }
-
-// Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}),
-// written over *out (every member). With a hint (see PhaseHint) the angle psi costs a short
-// series instead of an atan2.
-[[gnu::always_inline]] inline void FillSectionFrame(const PoseTerms& p, double cos_phi,
-                                                    double sin_phi, const PhaseHint* hint,
-                                                    SectionFrame* out) {
-  FillFrameGeometry(p, cos_phi, sin_phi, out);
-  FillFramePhase(p, hint, out);
-}
-
-// The frames of sections (cos_phi[j], sin_phi[j]), j in [0, n), at the spacing (cos_d, sin_d)
-// = angle d, each hinted by the one before (the first without a hint): the same frames bit for
-// bit as FillSectionFrame in turn, two sections at a time where the pairs allow (Eigen's
-// fixed-size packets: SSE2 or NEON, the same operations in the same order on each lane).
-void FillSectionFrames(const PoseTerms& p, const double* cos_phi, const double* sin_phi, int n,
-                       double d, double cos_d, double sin_d, SectionFrame* out);
-#if SCREWSIM_AVX2_KERNEL
-void FillSectionFramesAvx2(const PoseTerms& p, const double* cos_phi, const double* sin_phi,
-                           int n, double d, double cos_d, double sin_d, SectionFrame* out);
-#endif
 
 // The same, returned.
 [[gnu::always_inline]] inline SectionFrame MakeSectionFrame(const PoseTerms& p, double cos_phi,
