@@ -72,6 +72,26 @@ def test_wrench_equals_the_numpy_reference(damping, refine):
         assert refined >= 5  # the poses exercise the refinement
 
 
+def test_more_than_64_sections_with_refinement_equal_the_numpy_reference():
+    """The flanks' contacts are bit sets over the sections, one 64-bit word per flank up to 64
+    sections and several beyond (a run's length then found section by section): 72 refined
+    sections against the reference, on poses whose contact runs are refined."""
+    model = ThreadModel(PAPER, friction=0.2, sections=72, refine=4)
+    rng = np.random.default_rng(72)
+    refined = 0
+    for _ in range(12):
+        X = random_pose(model, rng, max_offset=3e-4, max_tilt=0.02, turns=(1, 6))
+        V = random_twist(rng)
+        d = model.wrench_details(X, V)
+        w_ref, _ = _reference_wrench(model, X, V)
+        f_scale = max(np.linalg.norm(w_ref[:3]), 1e-30)
+        t_scale = max(np.linalg.norm(w_ref[3:]), 1e-30)
+        assert np.abs(d.wrench[:3] - w_ref[:3]).max() <= 1e-9 * f_scale
+        assert np.abs(d.wrench[3:] - w_ref[3:]).max() <= 1e-9 * t_scale
+        refined += d.refined_intervals > 0
+    assert refined >= 3
+
+
 def test_a_hole_too_deep_to_store_gives_the_same_wrench_bit_for_bit():
     """The model stores the hole's base-section profiles when they fit (sections x vertices
     <= 2^20) and writes them per call when not; a 100 m deep hole (77 000 turns) is not
