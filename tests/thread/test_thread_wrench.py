@@ -41,16 +41,12 @@ def _reference_wrench(model, X, V):
 # -- the reference ------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("damping, refine", [(0.0, 1), (30.0, 1), (0.0, None), (30.0, None)])
-def test_wrench_equals_the_numpy_reference(damping, refine):
-    """Plain sections (refine 1) and the default refinement, whose flagged intervals and
-    flanks the reference chooses by its own rules (reference.thread_numpy.refined_intervals)."""
-    kw = {} if refine is None else {"refine": refine}
-    model = ThreadModel(PAPER, friction=0.2, damping=damping, **kw)
-    rng = np.random.default_rng(2024)
+def _compare_with_reference(model, rng, poses, turns):
+    """Wrench and by-products of ``poses`` random poses and twists against the reference, to
+    1e-9; returns how many had a wrench above 1 mN and how many were refined."""
     compared = refined = 0
-    for _ in range(40):
-        X = random_pose(model, rng, max_offset=3e-4, max_tilt=0.02, turns=(1, 15))
+    for _ in range(poses):
+        X = random_pose(model, rng, max_offset=3e-4, max_tilt=0.02, turns=turns)
         V = random_twist(rng)
         d = model.wrench_details(X, V)
         w_ref, det = _reference_wrench(model, X, V)
@@ -67,6 +63,16 @@ def test_wrench_equals_the_numpy_reference(damping, refine):
         )
         compared += f_scale > 1e-3
         refined += d.refined_intervals > 0
+    return compared, refined
+
+
+@pytest.mark.parametrize("damping, refine", [(0.0, 1), (30.0, 1), (0.0, None), (30.0, None)])
+def test_wrench_equals_the_numpy_reference(damping, refine):
+    """Plain sections (refine 1) and the default refinement, whose flagged intervals and
+    flanks the reference chooses by its own rules (reference.thread_numpy.refined_intervals)."""
+    kw = {} if refine is None else {"refine": refine}
+    model = ThreadModel(PAPER, friction=0.2, damping=damping, **kw)
+    compared, refined = _compare_with_reference(model, np.random.default_rng(2024), 40, (1, 15))
     assert compared > 20
     if model.refine > 1:
         assert refined >= 5  # the poses exercise the refinement
@@ -77,18 +83,7 @@ def test_more_than_64_sections_with_refinement_equal_the_numpy_reference():
     sections and several beyond (a run's length then found section by section): 72 refined
     sections against the reference, on poses whose contact runs are refined."""
     model = ThreadModel(PAPER, friction=0.2, sections=72, refine=4)
-    rng = np.random.default_rng(72)
-    refined = 0
-    for _ in range(12):
-        X = random_pose(model, rng, max_offset=3e-4, max_tilt=0.02, turns=(1, 6))
-        V = random_twist(rng)
-        d = model.wrench_details(X, V)
-        w_ref, _ = _reference_wrench(model, X, V)
-        f_scale = max(np.linalg.norm(w_ref[:3]), 1e-30)
-        t_scale = max(np.linalg.norm(w_ref[3:]), 1e-30)
-        assert np.abs(d.wrench[:3] - w_ref[:3]).max() <= 1e-9 * f_scale
-        assert np.abs(d.wrench[3:] - w_ref[3:]).max() <= 1e-9 * t_scale
-        refined += d.refined_intervals > 0
+    _, refined = _compare_with_reference(model, np.random.default_rng(72), 12, (1, 6))
     assert refined >= 3
 
 
