@@ -1,14 +1,19 @@
 // The thread wrench timed in C++ alone, no Python: the measurements of docs/THREAD_MODEL.md
 // "Performance" that compare builds (benchmarks/bench_wrench_cpp.sh builds and runs it).
 //
-//   wrench_harness THREADS CALLS SECTIONS REFINE
+//   wrench_harness THREADS CALLS SECTIONS REFINE [POSE]
 //
 // A paper-like thread (pitch 1.3 mm, radii 5.0 / 3.8 mm, hole radii x 1.07) THREADS turns long,
 // concentric, pushed 30 um past the free play and turning on its screw motion; prints the best
-// time per wrench over 400 batches of CALLS wrenches.
+// time per wrench over 400 batches of CALLS wrenches. POSE "tip" (default): the tip THREADS
+// pitches deep less the push, screwing in; "bench": benchmarks/bench_thread.py section 1's pose
+// (ThreadModel.centred_pose with the push into the hole, so the tip is past the hole's bottom,
+// and turning(): the other way round).
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
+#include <string>
 
 #include "screwsim/thread/model.hpp"
 
@@ -16,8 +21,9 @@ using namespace screwsim;
 using namespace screwsim::thread;
 
 int main(int argc, char** argv) {
-  if (argc != 5) {
-    std::fprintf(stderr, "usage: %s THREADS CALLS SECTIONS REFINE\n", argv[0]);
+  const std::string pose = argc == 6 ? argv[5] : "tip";
+  if ((argc != 5 && argc != 6) || (pose != "tip" && pose != "bench")) {
+    std::fprintf(stderr, "usage: %s THREADS CALLS SECTIONS REFINE [tip|bench]\n", argv[0]);
     return 2;
   }
   const double n = std::atof(argv[1]);
@@ -41,11 +47,19 @@ int main(int argc, char** argv) {
     const ThreadModel m(g, h, st);
     ThreadData d(m);
     ThreadWrench w;
-    Isometry3 X = Isometry3::Identity();  // s_z = -h_z, the tip n p - push deep
-    X.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
-    X.translation() << 0, 0, n * g.pitch - (m.axial_free_play() + 30e-6);
+    Isometry3 X = Isometry3::Identity();
     Vector6 V;
-    V << 0, 0, -g.lead_per_radian(), 0, 0, -1.0;
+    const double push = m.axial_free_play() + 30e-6;
+    if (pose == "tip") {  // s_z = -h_z, the tip n p - push deep
+      X.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+      X.translation() << 0, 0, n * g.pitch - push;
+      V << 0, 0, -g.lead_per_radian(), 0, 0, -1.0;
+    } else {  // centred_pose(n, axial_offset=push): R = Rz(2 pi n) Rx(pi), as it computes it
+      const double a = 2.0 * kPi * n, c = std::cos(a), s = std::sin(a);
+      X.linear() << c, s, 0, s, -c, 0, 0, 0, -1;
+      X.translation() << 0, 0, n * g.pitch + push;
+      V << 0, 0, g.lead_per_radian(), 0, 0, 1.0;
+    }
     double best = 1e9, check = 0.0;
     for (int r = 0; r < 400; ++r) {
       const auto t0 = std::chrono::steady_clock::now();

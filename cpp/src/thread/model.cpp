@@ -247,11 +247,9 @@ struct RefineFlags {
     return __builtin_bswap64(x);
   }
   // label m's contact changes between sections j and j + 1 (label m + 2 at section 0 when
-  // j = N - 1): refine its whole run, unless it goes more than half round
-  void Run(int j, int m) {
-    const bool a = contact_at(j, m);
-    const bool b = j == N - 1 ? contact_at(0, m + 2) : contact_at(j + 1, m);
-    if (a == b) return;
+  // j = N - 1), b: whether it touches at the later one: refine the whole run, unless it goes
+  // more than half round
+  void Run(int j, int m, bool b) {
     const int step = b ? 1 : -1, i0 = b ? j + 1 : j;
     const int run = RunLength(m, i0, step);
     if (run > N / 2) return;  // a long run: its ends are smooth enough
@@ -269,14 +267,21 @@ struct RefineFlags {
       if (W == 1) {  // the changes j -> j + 1 (j < N - 1) are the set bits of c ^ (c >> 1)
         const uint64_t c = contact[m];
         uint64_t d = (c ^ (c >> 1)) & ((uint64_t{1} << (N - 1)) - 1);
-        for (; d != 0; d &= d - 1) Run(__builtin_ctzll(d), m);
+        for (; d != 0; d &= d - 1) {
+          const int j = __builtin_ctzll(d);
+          Run(j, m, ((c >> (j + 1)) & 1) != 0);
+        }
       } else {
-        for (int j = 0; j + 1 < N; ++j) Run(j, m);
+        for (int j = 0; j + 1 < N; ++j) {
+          const bool next = contact_at(j + 1, m);
+          if (contact_at(j, m) != next) Run(j, m, next);
+        }
       }
     }
     // and across the wrap, label m at section N - 1 against label m + 2 at section 0
     for (int m = a; m <= b; ++m) {
-      if (contact_at(N - 1, m) != contact_at(0, m + 2)) Run(N - 1, m);
+      const bool next = contact_at(0, m + 2);
+      if (contact_at(N - 1, m) != next) Run(N - 1, m, next);
     }
   }
   void Gaps() {
