@@ -152,6 +152,10 @@ void bind_thread(py::module_& m) {
   m.def("thread_kernel", &thread::ThreadKernel, "The wrench kernel in use.");
   m.def("set_thread_kernel", &thread::SetThreadKernel, py::arg("name"),
         "Choose the wrench kernel: 'auto', 'baseline' or 'avx2-fma' (ValueError otherwise).");
+  m.def("_thread_frame_lanes", &thread::ThreadFrameLanes,
+        "The baseline kernel's lanes for the base frames (model.hpp SetThreadFrameLanes).");
+  m.def("_set_thread_frame_lanes", &thread::SetThreadFrameLanes, py::arg("lanes"),
+        "Force the baseline kernel's base frames to 2 (SSE2) or 4 (AVX) lanes; for tests.");
 
   py::class_<ThreadGeometry>(m, "ThreadGeometry", "Thread geometry (SI); see thread/geometry.hpp.")
       .def(py::init([](double pitch, double major_radius, double minor_radius, double length) {

@@ -75,6 +75,56 @@ def test_the_kernels_agree_to_rounding():
     assert np.abs(a).max() > 1.0  # in contact
 
 
+def _quarter_turn_tilt(model):
+    """The screw lying along h_y: section 0's plane is normal to its axis, so the frames take
+    their scalar fall-back (FillSectionFrame's) there."""
+    X = model.centred_pose(3.0)
+    R = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    X[:3, :3] = R @ X[:3, :3]
+    return X
+
+
+@pytest.mark.skipif(screwsim._core._thread_frame_lanes() != 4,
+                    reason="this CPU has no AVX: the baseline's frames run two lanes only")
+def test_the_baseline_frames_give_the_same_bits_two_or_four_sections_at_a_time():
+    """The baseline kernel works out its base sections' frames, and the screw profiles' end
+    vertices and grid ranges, four sections at a time with AVX and two without: the wrench must
+    be the same to the last bit, so the baseline's results do not depend on the CPU. Section
+    counts on and off a multiple of four and past one chunk (16), refinement on and off, and
+    a pose that takes the frames' scalar fall-back."""
+    core = screwsim._core
+    before = screwsim.thread_kernel()
+    screwsim.set_thread_kernel("baseline")
+    try:
+        for sections in (1, 3, 10, 16, 17, 33, 70):
+            for refine in (1, 8):
+                model = ThreadModel(PAPER, friction=0.2, damping=30.0, sections=sections,
+                                    refine=refine)
+                X, V = _poses(model, 30, seed=79 + sections)
+                X = np.concatenate([X, _quarter_turn_tilt(model)[None]])
+                V = np.concatenate([V, V[:1]])
+                out = {}
+                for lanes in (2, 4):
+                    core._set_thread_frame_lanes(lanes)
+                    assert core._thread_frame_lanes() == lanes
+                    out[lanes] = model.wrench_batch(X, V)
+                assert np.array_equal(out[2], out[4]), (sections, refine)
+                assert np.isfinite(out[4]).all()
+                assert np.abs(out[4]).max() > 1.0  # in contact
+    finally:
+        core._set_thread_frame_lanes(4)
+        screwsim.set_thread_kernel(before)
+
+
+def test_the_frame_lanes_hook_rejects_anything_but_two_or_four():
+    core = screwsim._core
+    before = core._thread_frame_lanes()
+    for bad in (0, 1, 3, 8):
+        with pytest.raises(ValueError, match="lanes must be 2 or 4"):
+            core._set_thread_frame_lanes(bad)
+    assert core._thread_frame_lanes() == before
+
+
 def test_set_thread_kernel_rejects_an_unknown_name_or_type():
     before = screwsim.thread_kernel()
     with pytest.raises(ValueError, match="kernel must be 'auto', 'baseline' or 'avx2-fma'"):

@@ -586,13 +586,18 @@ ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole
     throw std::invalid_argument("refine must be an integer in [1, 64], got " +
                                 std::to_string(settings.refine));
   }
-  cos_phi_.resize(settings.sections);
-  sin_phi_.resize(settings.sections);
+  // (padded for FillSectionFrames' lanes: the sections past the last repeat its angle)
+  cos_phi_.resize(settings.sections + kFrameLanes - 1);
+  sin_phi_.resize(settings.sections + kFrameLanes - 1);
   hole_phase_.resize(settings.sections);
   for (int j = 0; j < settings.sections; ++j) {
     cos_phi_[j] = std::cos(section_angle(j));
     sin_phi_[j] = std::sin(section_angle(j));
     hole_phase_[j] = HolePhase(hole, section_angle(j));
+  }
+  for (size_t j = settings.sections; j < cos_phi_.size(); ++j) {
+    cos_phi_[j] = cos_phi_[settings.sections - 1];
+    sin_phi_[j] = sin_phi_[settings.sections - 1];
   }
   hole_stride_ = MaxProfileVertices(hole);
   const size_t total = static_cast<size_t>(settings.sections) * hole_stride_;
@@ -634,7 +639,7 @@ ThreadData::ThreadData(const ThreadModel& model) {
   // a section has fewer pieces than merged breakpoints
   // pieces of up to ~16 sections per batch (a section has fewer pieces than ns + nh)
   piece_capacity = std::max(512, ns + nh);
-  frames.resize(model.sections());
+  frames.resize(model.sections() + kFrameLanes - 1);  // (FillSectionFrames' padding)
   for (auto* v : {&piece_qx, &piece_qy, &piece_qz, &piece_area, &piece_normal, &piece_slope}) {
     v->resize(piece_capacity);
   }
@@ -661,6 +666,69 @@ ThreadData::ThreadData(const ThreadModel& model) {
 }
 
 namespace {
+
+// The base sections' frames, all of them before the sweeps, with the screw profiles' end
+// vertices and grid ranges (FillSectionFrames): W sections per step, 4 with AVX where the CPU
+// has it (every CPU the mujoco wheel runs on), else 2 (SSE2); the same bits either way, and
+// the same as FillSectionFrame's frames one at a time. A function of its own, not inlined
+// into the kernel, so the kernel's sweep loops compile the same whatever the frames' code.
+template <int W>
+[[gnu::always_inline]] inline void BaseFramesBody(const ThreadModel& model, const Isometry3& X_hs,
+                                                  SectionFrame* frames) {
+  const int N = model.sections();
+  const double dphi = kTwoPi / N;
+  const PoseTerms pose(model.screw(), X_hs);
+  const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
+  FillSectionFrames<W>(pose, model.screw_consts(), model.cos_phis(), model.sin_phis(), N, cos_d,
+                       sin_d, dphi, 0.0, model.hole().length, frames);
+}
+
+[[gnu::noinline]] void BaseFrames(const ThreadModel& model, const Isometry3& X_hs,
+                                  SectionFrame* frames) {
+  BaseFramesBody<2>(model, X_hs, frames);
+}
+#if SCREWSIM_AVX2_KERNEL
+// (AVX without FMA: each lane computed as SSE2 computes it)
+[[gnu::noinline]] __attribute__((target("avx"))) void BaseFramesAvx(const ThreadModel& model,
+                                                                    const Isometry3& X_hs,
+                                                                    SectionFrame* frames) {
+  BaseFramesBody<4>(model, X_hs, frames);
+}
+[[gnu::noinline]] SCREWSIM_TARGET_AVX2 void BaseFramesAvx2(const ThreadModel& model,
+                                                           const Isometry3& X_hs,
+                                                           SectionFrame* frames) {
+  BaseFramesBody<4>(model, X_hs, frames);
+}
+
+bool CpuHasAvx() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx");
+}
+#else
+bool CpuHasAvx() { return false; }
+#endif
+
+// The baseline kernel's lanes for the frames (SetThreadFrameLanes).
+std::atomic<int>& FrameLanesChoice() {
+  static std::atomic<int> lanes(CpuHasAvx() ? 4 : 2);
+  return lanes;
+}
+
+template <bool kAvx2>
+[[gnu::always_inline]] inline void KernelBaseFrames(const ThreadModel& model,
+                                                    const Isometry3& X_hs, SectionFrame* frames) {
+#if SCREWSIM_AVX2_KERNEL
+  if constexpr (kAvx2) {
+    BaseFramesAvx2(model, X_hs, frames);
+    return;
+  }
+  if (FrameLanesChoice().load(std::memory_order_relaxed) == 4) {
+    BaseFramesAvx(model, X_hs, frames);
+    return;
+  }
+#endif
+  BaseFrames(model, X_hs, frames);
+}
 
 // CalcThreadWrench's body, compiled once per kernel (kAvx2: for avx2-fma; section.hpp).
 template <bool kAvx2>
@@ -739,19 +807,9 @@ template <bool kAvx2>
   // The base sections' frames first, all of them: they depend on each other only through the
   // short chain of phase hints (each guesses its screw phase from the previous one, turned by
   // the spacing), so the CPU overlaps their chains of divisions and square roots.
-  const PoseTerms pose(screw, X_hs);
   SectionFrame* frames = data->frames.data();
-  {
-    PhaseHint hint;
-    const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
-    for (int j = 0; j < N; ++j) {
-      SectionFrame& f = frames[j];
-      FillSectionFrame(pose, model.cos_phi(j), model.sin_phi(j), j > 0 ? &hint : nullptr, &f);
-      hint.angle = f.psi - dphi;
-      hint.cos = f.u_x * cos_d + f.u_y * sin_d;
-      hint.sin = f.u_y * cos_d - f.u_x * sin_d;
-    }
-  }
+  KernelBaseFrames<kAvx2>(model, X_hs, frames);
+  const PoseTerms pose(screw, X_hs);
   const bool stored_holes = model.stores_hole_sections();
   const ProfileConsts &screw_c = model.screw_consts(), &hole_c = model.hole_consts();
   // one section: its profiles within [z_lo, z_hi] and the sweep
@@ -1022,6 +1080,18 @@ std::string ThreadKernel() {
 
 void SetThreadKernel(const std::string& name) {
   KernelChoice().store(KernelIndex(name), std::memory_order_relaxed);
+}
+
+int ThreadFrameLanes() { return FrameLanesChoice().load(); }
+
+void SetThreadFrameLanes(int lanes) {
+  if (lanes != 2 && lanes != 4) {
+    throw std::invalid_argument("lanes must be 2 or 4, got " + std::to_string(lanes));
+  }
+  if (lanes == 4 && !CpuHasAvx()) {
+    throw std::invalid_argument("lanes 4 need a CPU with AVX (and a build for it)");
+  }
+  FrameLanesChoice().store(lanes);
 }
 
 void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,

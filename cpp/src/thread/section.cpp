@@ -112,22 +112,35 @@ namespace {
                                                    bool* strict) {
   const double h = screw.half, L = screw.length, s = screw.slope;
   const double kappa = screw.kappa;
-  // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
-  // crest and the root map, padded by half a pitch.
-  double u_lo = 0.0, u_hi = L;
-  // (the delta^2 terms are far below the padding)
-  if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
-    const double inv = 1.0 / (f.crest.z1 * f.root.z1);
-    const double ic = f.root.z1 * inv, ir = f.crest.z1 * inv;
-    const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
-                         (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
-    u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
-    u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
-    if (!(u_lo < u_hi)) return 0;
-  }
   const double phase = f.screw_phase;
+  const SectionFrame::BaseExtras& x = f.extra;
   GridRange g;
-  if (!MakeGridRange(phase, h, screw.inv_half, u_lo, u_hi, L, &g)) return 0;
+  if (x.has != 0.0 && x.grid != 0.0 && z_min == x.z_min && z_max == x.z_max) {
+    // worked out with the frame, for this window (FillSectionFrames)
+    if (x.grid_empty != 0.0) return 0;
+    g.m_first = static_cast<long>(x.m_first);
+    g.m_last = static_cast<long>(x.m_last);
+    g.m_end = static_cast<long>(x.m_end);
+    g.start_on_grid = x.start_on_grid != 0.0;
+    g.end_on_grid = x.end_on_grid != 0.0;
+    g.u_start = x.u_start;
+    g.u_end = x.u_end;
+  } else {
+    // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
+    // crest and the root map, padded by half a pitch.
+    double u_lo = 0.0, u_hi = L;
+    // (the delta^2 terms are far below the padding)
+    if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
+      const double inv = 1.0 / (f.crest.z1 * f.root.z1);
+      const double ic = f.root.z1 * inv, ir = f.crest.z1 * inv;
+      const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
+                           (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
+      u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
+      u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
+      if (!(u_lo < u_hi)) return 0;
+    }
+    if (!MakeGridRange(phase, h, screw.inv_half, u_lo, u_hi, L, &g)) return 0;
+  }
   const int n = g.count();
   // z ascending: in every sane pose the screw's axis points out of the hole (s_z ~ -h_z), so
   // z falls with u and the vertices are written from the back.
@@ -140,6 +153,9 @@ namespace {
   };
   if (g.start_on_grid) {
     grid_vertex(g.m_first, g.u_start);
+  } else if (x.has != 0.0) {  // (u_start = 0)
+    rho[k] = x.tip_rho;
+    z[k] = x.tip_z;
   } else {
     ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start,
                 &rho[k], &z[k]);
@@ -155,6 +171,9 @@ namespace {
   }
   if (g.end_on_grid) {
     grid_vertex(g.m_end, g.u_end);
+  } else if (x.has != 0.0) {  // (u_end = L)
+    rho[k] = x.end_rho;
+    z[k] = x.end_z;
   } else {
     ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &rho[k],
                 &z[k]);

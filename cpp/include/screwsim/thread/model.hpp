@@ -79,6 +79,8 @@ class ThreadModel {
   double section_angle(int j) const { return kTwoPi * j / settings_.sections; }
   double cos_phi(int j) const { return cos_phi_[j]; }
   double sin_phi(int j) const { return sin_phi_[j]; }
+  const double* cos_phis() const { return cos_phi_.data(); }
+  const double* sin_phis() const { return sin_phi_.data(); }
   // the hole's lead phase kappa phi_j of base section j, in [0, p)
   double hole_phase(int j) const { return hole_phase_[j]; }
   const ProfileConsts& screw_consts() const { return screw_consts_; }
@@ -177,6 +179,13 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
 std::vector<std::string> ThreadKernels();
 std::string ThreadKernel();
 void SetThreadKernel(const std::string& name);
+
+// The baseline kernel works out its base sections' frames 4 at a time with AVX where the CPU
+// has it, else 2 at a time: the same bits either way (so the baseline's results do not depend
+// on the CPU). SetThreadFrameLanes(2 | 4) picks one for the whole process, for the test that
+// compares them (std::invalid_argument for another number, or 4 on a CPU without AVX).
+int ThreadFrameLanes();
+void SetThreadFrameLanes(int lanes);
 
 // One section, with everything the Python API shows (allocates; not for the physics loop).
 struct ThreadSection {

@@ -76,6 +76,16 @@ struct SectionFrame {
     }
   };
   VertexMap crest, root;
+  // What FillSectionFrames also works out for ScrewProfile (FillSectionFrame does not: has
+  // 0), all as doubles, flags 1 or 0: the screw's end vertices (u_ax = 0 and u_ax = length,
+  // at the profile's radius there), and, where grid is 1, the profile's window and grid range
+  // for the axial window [z_min, z_max] of {h} (grid_empty: nothing reaches the window).
+  struct BaseExtras {
+    double has = 0, tip_rho = 0, tip_z = 0, end_rho = 0, end_z = 0, grid = 0, grid_empty = 0,
+           z_min = 0, z_max = 0, m_first = 0, m_last = 0, m_end = 0, start_on_grid = 0,
+           end_on_grid = 0, u_start = 0, u_end = 0;
+  };
+  BaseExtras extra;
   // {s}-coordinates of a point of P_phi:  q_s = rho b + z c - R^T t  (b = R^T e_rho,
   // c = R^T h_z).
   Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ();
@@ -199,6 +209,7 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
   f.c_up = cx * upx + cy * upy;
   f.crest = MakeVertexMap(f, p.kappa, p.major_radius);
   f.root = MakeVertexMap(f, p.kappa, p.minor_radius);
+  f.extra.has = 0.0;
 }
 
 // The same, returned.
@@ -224,6 +235,286 @@ struct ProfileConsts {
         kappa(g.lead_per_radian()), major_radius(g.major_radius),
         minor_radius(g.minor_radius) {}
 };
+
+// The frames of the sections j = 0 .. n-1 at (cos_phi[j], sin_phi[j]), each section's phase
+// hint taken from the one before it (the spacing's cosine and sine: cos_d, sin_d; dphi),
+// written over out[0 .. n-1] with their BaseExtras for the axial window [z_min, z_max]:
+// FillSectionFrame's frames, and ScrewProfile's end vertices and grid range, bit for bit,
+// W sections per step. Every operation is done in the same order on W lanes as on a scalar
+// (IEEE arithmetic is the same on a lane; nothing is contracted where the target has no FMA);
+// only the angle psi, a chain from section to section, is taken section by section. When a
+// section's screw axis is normal to its plane (FillSectionFrame's fall-back), all frames are
+// made by FillSectionFrame instead.
+// cos_phi, sin_phi and out must hold n rounded up to a multiple of W entries (kFrameLanes):
+// the lanes past n - 1 are worked out and written like the others, and mean nothing.
+constexpr int kFrameLanes = 4;
+
+template <int W>
+struct FrameLanes {
+  typedef double type __attribute__((vector_size(8 * W)));
+};
+
+// Lane by lane, the scalar truncation to a whole number (static_cast<long>) that
+// ScrewProfile's floors and ceilings start from.
+template <int W>
+[[gnu::always_inline]] inline void LaneTrunc(const typename FrameLanes<W>::type& q,
+                                             typename FrameLanes<W>::type* t) {
+  for (int l = 0; l < W; ++l) (*t)[l] = static_cast<double>(static_cast<long>(q[l]));
+}
+
+template <int W>
+[[gnu::always_inline]] inline void FillSectionFrames(const PoseTerms& p, const ProfileConsts& g,
+                                                     const double* cos_phi,
+                                                     const double* sin_phi, int n, double cos_d,
+                                                     double sin_d, double dphi, double z_min,
+                                                     double z_max, SectionFrame* out) {
+  static_assert(W <= kFrameLanes && kFrameLanes % W == 0, "lanes");
+  typedef typename FrameLanes<W>::type V;
+  constexpr int C = 4 * W;  // sections per chunk
+  // lane l of v into the same field of the group's frame l (first: the field in its first)
+  auto put = [](double* first, const V& v) __attribute__((always_inline)) {
+    char* at = reinterpret_cast<char*>(first);
+    for (int l = 0; l < W; ++l) {
+      *reinterpret_cast<double*>(at + l * sizeof(SectionFrame)) = v[l];
+    }
+  };
+  const double R00 = p.R[0][0], R01 = p.R[0][1], R02 = p.R[0][2];
+  const double R10 = p.R[1][0], R11 = p.R[1][1], R12 = p.R[1][2];
+  const double cx = p.R[2][0], cy = p.R[2][1], cz = p.R[2][2];
+  const double k = p.kappa;
+  const double rc = p.major_radius, rr = p.minor_radius;
+  const double rc10 = 0.1 * rc, rr10 = 0.1 * rr, rc_half = -0.5 * rc, rr_half = -0.5 * rr;
+  const double slope_pitch = g.slope * g.pitch;
+  const double h = g.half, L = g.length;
+  const V zero = {}, one = zero + 1.0;
+  // per chunk and lane group: u, the terms of the end vertices, the crest's and root's z maps
+  V ux_s[C / W], uy_s[C / W], m_t_s[C / W], az_s[C / W], a_up_s[C / W], e_t_s[C / W],
+      b_u_s[C / W], bz_s[C / W], b_up_s[C / W], c_u_s[C / W], c_up_s[C / W], z0c_s[C / W],
+      z1c_s[C / W], z0r_s[C / W], z1r_s[C / W];
+  double crs_a[C], ok_a[C];
+  V phase_s[C / W];
+  double prev_ux = 0.0, prev_uy = 0.0, prev_psi = 0.0;
+  for (int j0 = 0; j0 < n; j0 += C) {
+    const int m = n - j0 < C ? n - j0 : C;  // sections in this chunk
+    const int groups = (m + W - 1) / W;
+    bool odd = false;
+    for (int q = 0; q < groups; ++q) {
+      const int j = j0 + q * W;
+      SectionFrame& f0 = out[j];
+      V co, si;
+      __builtin_memcpy(&co, cos_phi + j, sizeof(V));
+      __builtin_memcpy(&si, sin_phi + j, sizeof(V));
+      const V bx = co * R00 + si * R10, by = co * R01 + si * R11, bz = co * R02 + si * R12;
+      put(&f0.b.x(), bx);
+      put(&f0.b.y(), by);
+      put(&f0.b.z(), bz);
+      const V ms = -si;
+      const V ax = ms * R00 + co * R10, ay = ms * R01 + co * R11, az = ms * R02 + co * R12;
+      V ux = ay, uy = -ax;
+      const V sq = ux * ux + uy * uy;
+      V nrm;
+      for (int l = 0; l < W; ++l) nrm[l] = __builtin_sqrt(sq[l]);
+      const auto tiny = nrm < 1e-12;
+      for (int l = 0; l < W; ++l) odd |= tiny[l] != 0;
+      const V inv_nrm = 1.0 / nrm;
+      ux *= inv_nrm;
+      uy *= inv_nrm;
+      const auto flip = bx * ux + by * uy < 0.0;
+      ux = flip ? -ux : ux;
+      uy = flip ? -uy : uy;
+      ux_s[q] = ux;
+      uy_s[q] = uy;
+      put(&f0.u_x, ux);
+      put(&f0.u_y, uy);
+      const V upx = -uy, upy = ux;
+      const V m_t = ms * p.tx + co * p.ty, e_t = co * p.tx + si * p.ty;
+      const V a_up = ax * upx + ay * upy;
+      const V b_u = bx * ux + by * uy, b_up = bx * upx + by * upy;
+      const V c_u = cx * ux + cy * uy, c_up = cx * upx + cy * upy;
+      m_t_s[q] = m_t;
+      az_s[q] = az;
+      a_up_s[q] = a_up;
+      e_t_s[q] = e_t;
+      b_u_s[q] = b_u;
+      bz_s[q] = bz;
+      b_up_s[q] = b_up;
+      c_u_s[q] = c_u;
+      c_up_s[q] = c_up;
+      put(&f0.m_t, m_t);
+      put(&f0.e_t, e_t);
+      put(&f0.a_z, az);
+      put(&f0.a_up, a_up);
+      put(&f0.b_u, b_u);
+      put(&f0.b_z, bz);
+      put(&f0.b_up, b_up);
+      put(&f0.c_u, c_u);
+      put(&f0.c_up, c_up);
+      for (int l = 0; l < W; ++l) {
+        SectionFrame& f = out[j + l];
+        f.c = Vector3(cx, cy, cz);
+        f.t_z = p.tz;
+        f.c_z = cz;
+      }
+      // MakeVertexMap for r = rc (crest) and r = rr (root); r10 = 0.1 r, r_half = -0.5 r
+      auto vertex_map = [&](double r, double r10, double r_half, SectionFrame::VertexMap* m0,
+                            V* z0_out, V* z1_out) __attribute__((always_inline)) {
+        const V den = r * a_up + k * az;
+        const auto ok = (den < 0.0 ? -den : den) > r10;
+        const V inv = -1.0 / den;
+        const V d0 = ok ? m_t * inv : zero, d1 = ok ? az * inv : zero;
+        const V tb = r * b_up + k * bz, tc = r * c_up + k * cz;
+        put(&m0->d0, d0);
+        put(&m0->d1, d1);
+        put(&m0->rho0, e_t + r * b_u + d0 * tb);
+        put(&m0->rho1, bz + d1 * tb);
+        put(&m0->rho2, r_half * b_u);
+        *z0_out = p.tz + r * c_u + d0 * tc;
+        *z1_out = cz + d1 * tc;
+        put(&m0->z0, *z0_out);
+        put(&m0->z1, *z1_out);
+        put(&m0->z2, r_half * c_u);
+      };
+      vertex_map(rc, rc10, rc_half, &f0.crest, &z0c_s[q], &z1c_s[q]);
+      vertex_map(rr, rr10, rr_half, &f0.root, &z0r_s[q], &z1r_s[q]);
+    }
+    if (odd) {  // FillSectionFrame's fall-back somewhere: all of them as it does them
+      PhaseHint hint;
+      for (int j = 0; j < n; ++j) {
+        SectionFrame& f = out[j];
+        FillSectionFrame(p, cos_phi[j], sin_phi[j], j > 0 ? &hint : nullptr, &f);
+        hint.angle = f.psi - dphi;
+        hint.cos = f.u_x * cos_d + f.u_y * sin_d;
+        hint.sin = f.u_y * cos_d - f.u_x * sin_d;
+      }
+      return;
+    }
+    // each section's hint from the one before it: the previous lane's u
+    for (int q = 0; q < groups; ++q) {
+      const V ux = ux_s[q], uy = uy_s[q];
+      V px, py;
+      for (int l = 0; l < W; ++l) {
+        px[l] = l > 0 ? ux[l - 1] : q > 0 ? ux_s[q - 1][W - 1] : prev_ux;
+        py[l] = l > 0 ? uy[l - 1] : q > 0 ? uy_s[q - 1][W - 1] : prev_uy;
+      }
+      const V hc = px * cos_d + py * sin_d, hs = py * cos_d - px * sin_d;
+      const V cr = hc * uy - hs * ux, dt = hc * ux + hs * uy;
+      const V acr = cr < 0.0 ? -cr : cr;
+      const V x2 = cr * cr;
+      const V short_series = 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40));
+      const V long_series =
+          1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
+          x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
+      const V series = x2 < 1e-8 ? short_series : long_series;
+      const V crs = cr * series;
+      const V ok = (dt > 0.0) & (acr < 0.02) ? one : zero;
+      __builtin_memcpy(crs_a + q * W, &crs, sizeof(V));
+      __builtin_memcpy(ok_a + q * W, &ok, sizeof(V));
+    }
+    // psi and the screw phase, section by section (as FillSectionFrame with the same hints)
+    {
+      double* phase_a = reinterpret_cast<double*>(phase_s);
+      for (int i = 0; i < m; ++i) {
+        const int j = j0 + i;
+        double psi;
+        if (j > 0 && ok_a[i] != 0.0) {
+          psi = (prev_psi - dphi) + crs_a[i];
+          if (psi > kPi) psi -= kTwoPi;
+          if (psi < -kPi) psi += kTwoPi;
+        } else {
+          psi = std::atan2(uy_s[i / W][i % W], ux_s[i / W][i % W]);
+        }
+        out[j].psi = psi;
+        double phase = p.kappa * psi;
+        if (phase < 0.0) phase += p.pitch;
+        if (phase >= p.pitch) phase -= p.pitch;
+        out[j].screw_phase = phase;
+        phase_a[i] = phase;
+        prev_psi = psi;
+      }
+      for (int i = m; i < groups * W; ++i) phase_a[i] = 0.0;
+      prev_ux = ux_s[(m - 1) / W][(m - 1) % W];
+      prev_uy = uy_s[(m - 1) / W][(m - 1) % W];
+    }
+    for (int q = 0; q < groups; ++q) {
+      const int j = j0 + q * W;
+      SectionFrame::BaseExtras& e0 = out[j].extra;
+      const V phase = phase_s[q];
+      // the end vertices: ScrewVertex at u_ax = 0 and at the length, ProfileRadius's radius
+      for (int e = 0; e < 2; ++e) {
+        const V u_ax = zero + (e == 0 ? 0.0 : L);
+        const V w = u_ax - phase;
+        const V qq = w * g.inv_pitch;
+        V tr;
+        LaneTrunc<W>(qq, &tr);  // ProfileRadius's floor: the truncation, less 1 below it
+        const V t = qq - (qq < tr ? tr - 1.0 : tr);
+        const V t1 = 1.0 - t;
+        const V r = g.major_radius - slope_pitch * (t1 < t ? t1 : t);
+        const V den = r * a_up_s[q] + k * az_s[q];
+        const V aden = den < 0.0 ? -den : den;
+        const V delta = aden > 0.1 * r ? -(m_t_s[q] + u_ax * az_s[q]) / den : zero;
+        const V rrr = r * (1.0 - 0.5 * delta * delta), rd = r * delta, ua = u_ax + k * delta;
+        const V vr = e_t_s[q] + rrr * b_u_s[q] + rd * b_up_s[q] + ua * bz_s[q];
+        const V vz = p.tz + rrr * c_u_s[q] + rd * c_up_s[q] + ua * cz;
+        put(e == 0 ? &e0.tip_rho : &e0.end_rho, vr);
+        put(e == 0 ? &e0.tip_z : &e0.end_z, vz);
+      }
+      // ScrewProfile's window (the preimage of [z_min, z_max] under the crest and the root
+      // map, padded by half a pitch) and MakeGridRange over it; where MakeGridRange's loops
+      // would step more than once, the section is left to ScrewProfile (grid 0)
+      const V z1c = z1c_s[q], z1r = z1r_s[q], z0c = z0c_s[q], z0r = z0r_s[q];
+      const auto win = ((z1c < 0.0 ? -z1c : z1c) > 0.05) & ((z1r < 0.0 ? -z1r : z1r) > 0.05);
+      const V inv = 1.0 / (z1c * z1r);
+      const V ic = z1r * inv, ir = z1c * inv;
+      const V c0 = (z_min - z0c) * ic, c1 = (z_max - z0c) * ic, c2 = (z_min - z0r) * ir,
+              c3 = (z_max - z0r) * ir;
+      const V mn01 = c1 < c0 ? c1 : c0, mn23 = c3 < c2 ? c3 : c2;
+      const V mx01 = c0 < c1 ? c1 : c0, mx23 = c2 < c3 ? c3 : c2;
+      const V lo_raw = (mn23 < mn01 ? mn23 : mn01) - h;
+      const V hi_raw = (mx01 < mx23 ? mx23 : mx01) + h;
+      const V u_lo = win ? (0.0 < lo_raw ? lo_raw : zero) : zero;
+      const V u_hi = win ? (hi_raw < L ? hi_raw : zero + L) : zero + L;
+      const auto empty_win = win & !(u_lo < u_hi);
+      // FloorDiv(u_lo - phase) and CeilDiv(u_hi - phase), in doubles (whole numbers)
+      const V xl = u_lo - phase, xh = u_hi - phase;
+      const V ql = xl * g.inv_half, qh = xh * g.inv_half;
+      V tl, th;
+      LaneTrunc<W>(ql, &tl);
+      LaneTrunc<W>(qh, &th);
+      tl = ql < tl ? tl - 1.0 : tl;
+      tl = tl * h > xl ? tl - 1.0 : ((tl + 1.0) * h <= xl ? tl + 1.0 : tl);
+      th = qh > th ? th + 1.0 : th;
+      th = th * h < xh ? th + 1.0 : ((th - 1.0) * h >= xh ? th - 1.0 : th);
+      V m0 = tl;
+      const auto below = !(phase + m0 * h >= 0.0);
+      m0 = below & (phase + (m0 + 1.0) * h <= 0.0) ? m0 + 1.0 : m0;
+      const auto more_lo = below & (phase + (m0 + 1.0) * h <= 0.0);
+      const auto sog = phase + m0 * h >= 0.0;
+      const V u_start = sog ? phase + m0 * h : zero;
+      const auto eog = phase + th * h <= L;
+      const V u_end = eog ? phase + th * h : zero + L;
+      const auto empty = empty_win | !(u_start < u_end);
+      V last = th - 1.0;
+      const auto step_last = !eog & (last > m0) & !(phase + last * h < L);
+      last = step_last ? last - 1.0 : last;
+      const auto more_hi = step_last & (last > m0) & !(phase + last * h < L);
+      // usable: an empty window; else no second step at the start, and, unless the grid is
+      // empty, none at the end
+      const auto usable = empty_win | (!more_lo & (empty | !more_hi));
+      put(&e0.has, one);
+      put(&e0.grid, usable ? one : zero);
+      put(&e0.grid_empty, empty ? one : zero);
+      put(&e0.z_min, zero + z_min);
+      put(&e0.z_max, zero + z_max);
+      put(&e0.m_first, m0);
+      put(&e0.m_last, last);
+      put(&e0.m_end, th);
+      put(&e0.start_on_grid, sog ? one : zero);
+      put(&e0.end_on_grid, eog ? one : zero);
+      put(&e0.u_start, u_start);
+      put(&e0.u_end, u_end);
+    }
+  }
+}
 
 // The screw's section vertex for a point (r, u_ax) of its matching half-plane (the
 // formulas of SectionFrame for one point).
