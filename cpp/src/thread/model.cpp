@@ -673,31 +673,30 @@ namespace {
 // the same as FillSectionFrame's frames one at a time. A function of its own, not inlined
 // into the kernel, so the kernel's sweep loops compile the same whatever the frames' code.
 template <int W>
-[[gnu::always_inline]] inline void BaseFramesBody(const ThreadModel& model, const Isometry3& X_hs,
+[[gnu::always_inline]] inline void BaseFramesBody(const ThreadModel& model, const PoseTerms& pose,
                                                   SectionFrame* frames) {
   const int N = model.sections();
   const double dphi = kTwoPi / N;
-  const PoseTerms pose(model.screw(), X_hs);
   const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
   FillSectionFrames<W>(pose, model.screw_consts(), model.cos_phis(), model.sin_phis(), N, cos_d,
                        sin_d, dphi, 0.0, model.hole().length, frames);
 }
 
-[[gnu::noinline]] void BaseFrames(const ThreadModel& model, const Isometry3& X_hs,
+[[gnu::noinline]] void BaseFrames(const ThreadModel& model, const PoseTerms& pose,
                                   SectionFrame* frames) {
-  BaseFramesBody<2>(model, X_hs, frames);
+  BaseFramesBody<2>(model, pose, frames);
 }
 #if SCREWSIM_AVX2_KERNEL
 // (AVX without FMA: each lane computed as SSE2 computes it)
 [[gnu::noinline]] __attribute__((target("avx"))) void BaseFramesAvx(const ThreadModel& model,
-                                                                    const Isometry3& X_hs,
+                                                                    const PoseTerms& pose,
                                                                     SectionFrame* frames) {
-  BaseFramesBody<4>(model, X_hs, frames);
+  BaseFramesBody<4>(model, pose, frames);
 }
 [[gnu::noinline]] SCREWSIM_TARGET_AVX2 void BaseFramesAvx2(const ThreadModel& model,
-                                                           const Isometry3& X_hs,
+                                                           const PoseTerms& pose,
                                                            SectionFrame* frames) {
-  BaseFramesBody<4>(model, X_hs, frames);
+  BaseFramesBody<4>(model, pose, frames);
 }
 
 bool CpuHasAvx() {
@@ -716,18 +715,18 @@ std::atomic<int>& FrameLanesChoice() {
 
 template <bool kAvx2>
 [[gnu::always_inline]] inline void KernelBaseFrames(const ThreadModel& model,
-                                                    const Isometry3& X_hs, SectionFrame* frames) {
+                                                    const PoseTerms& pose, SectionFrame* frames) {
 #if SCREWSIM_AVX2_KERNEL
   if constexpr (kAvx2) {
-    BaseFramesAvx2(model, X_hs, frames);
+    BaseFramesAvx2(model, pose, frames);
     return;
   }
   if (FrameLanesChoice().load(std::memory_order_relaxed) == 4) {
-    BaseFramesAvx(model, X_hs, frames);
+    BaseFramesAvx(model, pose, frames);
     return;
   }
 #endif
-  BaseFrames(model, X_hs, frames);
+  BaseFrames(model, pose, frames);
 }
 
 // CalcThreadWrench's body, compiled once per kernel (kAvx2: for avx2-fma; section.hpp).
@@ -807,9 +806,9 @@ template <bool kAvx2>
   // The base sections' frames first, all of them: they depend on each other only through the
   // short chain of phase hints (each guesses its screw phase from the previous one, turned by
   // the spacing), so the CPU overlaps their chains of divisions and square roots.
-  SectionFrame* frames = data->frames.data();
-  KernelBaseFrames<kAvx2>(model, X_hs, frames);
   const PoseTerms pose(screw, X_hs);
+  SectionFrame* frames = data->frames.data();
+  KernelBaseFrames<kAvx2>(model, pose, frames);
   const bool stored_holes = model.stores_hole_sections();
   const ProfileConsts &screw_c = model.screw_consts(), &hole_c = model.hole_consts();
   // one section: its profiles within [z_lo, z_hi] and the sweep

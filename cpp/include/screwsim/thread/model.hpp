@@ -79,6 +79,7 @@ class ThreadModel {
   double section_angle(int j) const { return kTwoPi * j / settings_.sections; }
   double cos_phi(int j) const { return cos_phi_[j]; }
   double sin_phi(int j) const { return sin_phi_[j]; }
+  // [sections() + kFrameLanes - 1]: the last section's angle repeated (FillSectionFrames' lanes)
   const double* cos_phis() const { return cos_phi_.data(); }
   const double* sin_phis() const { return sin_phi_.data(); }
   // the hole's lead phase kappa phi_j of base section j, in [0, p)

@@ -113,24 +113,83 @@ struct PoseTerms {
   }
 };
 
+// The pieces of a frame that FillSectionFrame and FillSectionFrames (its lanes) both compute,
+// written once for T = double (one section) and T = a vector of lanes (several): the same
+// operations in the same order either way, so the same bits.
+template <class T>
+struct VertexTerms {  // SectionFrame's m_t ... c_up
+  T m_t, a_z, a_up, e_t, b_u, b_z, b_up, t_z, c_u, c_z, c_up;
+};
+
+// asin(x) / x for the small cross product x of psi's hint, from x^2 (|x| < 0.02 leaves terms
+// below 1e-27; below |x| = 1e-4, a screw within ~0.01 rad of the hole's axis, the x^7 term is
+// below 1e-29)
+// (results through pointers: GCC warns of ABI changes where a function returns an AVX vector)
+template <class T>
+[[gnu::always_inline]] inline void AsinOverX(const T& x2, T* out) {
+  *out = x2 < 1e-8 ? 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40))
+                   : 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
+                     x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
+}
+
+// psi back into [-pi, pi] after the hint's step, and the crest phase kappa psi in [0, p)
+inline double WrapPsi(double psi) {
+  if (psi > kPi) psi -= kTwoPi;
+  if (psi < -kPi) psi += kTwoPi;
+  return psi;
+}
+inline double ScrewPhase(double kappa, double pitch, double psi) {
+  double phase = kappa * psi;  // in [-p/2, p/2]
+  if (phase < 0.0) phase += pitch;
+  if (phase >= pitch) phase -= pitch;
+  return phase;
+}
+
 // The map of the screw's section vertices of radius r (see SectionFrame).
-inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r) {
-  SectionFrame::VertexMap v;
-  const double den = r * f.a_up + kappa * f.a_z;
-  if (std::abs(den) > 0.1 * r) {  // else the screw axis lies in P_phi's normal direction
-    const double inv = -1.0 / den;
-    v.d0 = f.m_t * inv;
-    v.d1 = f.a_z * inv;
-  }
+template <class T>
+struct VertexMapTerms {  // SectionFrame::VertexMap's d0 ... z2
+  T d0, d1, rho0, rho1, rho2, z0, z1, z2;
+};
+template <class T>
+[[gnu::always_inline]] inline void VertexMapOf(const VertexTerms<T>& f, double kappa, double r,
+                                               VertexMapTerms<T>* out) {
+  VertexMapTerms<T>& v = *out;
+  const T den = r * f.a_up + kappa * f.a_z;
+  // |den| > 0.1 r, else the screw axis lies in P_phi's normal direction: delta 0
+  const auto ok = (den < 0.0 ? -den : den) > 0.1 * r;
+  const T inv = -1.0 / den;
+  v.d0 = ok ? f.m_t * inv : T{};
+  v.d1 = ok ? f.a_z * inv : T{};
   // rho = e_t + r b_u + u b_z + delta (r b_up + kappa b_z) - (r b_u / 2) delta^2, same for z
-  const double tb = r * f.b_up + kappa * f.b_z, tc = r * f.c_up + kappa * f.c_z;
+  const T tb = r * f.b_up + kappa * f.b_z, tc = r * f.c_up + kappa * f.c_z;
   v.rho0 = f.e_t + r * f.b_u + v.d0 * tb;
   v.rho1 = f.b_z + v.d1 * tb;
   v.rho2 = -0.5 * r * f.b_u;
   v.z0 = f.t_z + r * f.c_u + v.d0 * tc;
   v.z1 = f.c_z + v.d1 * tc;
   v.z2 = -0.5 * r * f.c_u;
-  return v;
+}
+
+inline VertexTerms<double> TermsOf(const SectionFrame& f) {
+  return {f.m_t, f.a_z, f.a_up, f.e_t, f.b_u, f.b_z, f.b_up, f.t_z, f.c_u, f.c_z, f.c_up};
+}
+
+inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa, double r) {
+  VertexMapTerms<double> v;
+  VertexMapOf(TermsOf(f), kappa, r, &v);
+  return {v.d0, v.d1, v.rho0, v.rho1, v.rho2, v.z0, v.z1, v.z2};
+}
+
+// The screw's section vertex for a point (r, u_ax) of its matching half-plane (the formulas
+// of SectionFrame for one point).
+template <class T>
+[[gnu::always_inline]] inline void ScrewVertexOf(const VertexTerms<T>& f, double kappa,
+                                                 const T& r, const T& u_ax, T* rho, T* z) {
+  const T den = r * f.a_up + kappa * f.a_z;
+  const T delta = (den < 0.0 ? -den : den) > 0.1 * r ? -(f.m_t + u_ax * f.a_z) / den : T{};
+  const T rr = r * (1.0 - 0.5 * delta * delta), rd = r * delta, ua = u_ax + kappa * delta;
+  *rho = f.e_t + rr * f.b_u + rd * f.b_up + ua * f.b_z;
+  *z = f.t_z + rr * f.c_u + rd * f.c_up + ua * f.c_z;
 }
 
 // Frame of the section at (cos_phi, sin_phi) for the screw pose X_hs (pose of {s} in {h}),
@@ -172,30 +231,20 @@ inline SectionFrame::VertexMap MakeVertexMap(const SectionFrame& f, double kappa
   }
   const double upx = -uy, upy = ux;  // u_perp = s_z x u
   // psi = atan2(uy, ux); near a guess, as the guess plus asin of the small cross product
-  // (a series: |x| < 0.02 leaves terms below 1e-27)
   double psi;
   const double cr = hint ? hint->cos * uy - hint->sin * ux : 1.0;
   const double dt = hint ? hint->cos * ux + hint->sin * uy : -1.0;
   if (hint && dt > 0.0 && std::abs(cr) < 0.02) {
-    const double x2 = cr * cr;
-    // |x| < 1e-4 (a screw within ~0.01 rad of the hole's axis): the x^7 term is below 1e-29
-    const double series =
-        x2 < 1e-8 ? 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40))
-                  : 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
-                    x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
-    psi = hint->angle + cr * series;
-    if (psi > kPi) psi -= kTwoPi;
-    if (psi < -kPi) psi += kTwoPi;
+    double series;
+    AsinOverX(cr * cr, &series);
+    psi = WrapPsi(hint->angle + cr * series);
   } else {
     psi = std::atan2(uy, ux);
   }
   f.psi = psi;
   f.u_x = ux;
   f.u_y = uy;
-  double phase = p.kappa * psi;  // in [-p/2, p/2]
-  if (phase < 0.0) phase += p.pitch;
-  if (phase >= p.pitch) phase -= p.pitch;
-  f.screw_phase = phase;
+  f.screw_phase = ScrewPhase(p.kappa, p.pitch, psi);
   f.m_t = -sin_phi * p.tx + cos_phi * p.ty;
   f.e_t = cos_phi * p.tx + sin_phi * p.ty;
   f.t_z = p.tz;
@@ -283,14 +332,12 @@ template <int W>
   const double cx = p.R[2][0], cy = p.R[2][1], cz = p.R[2][2];
   const double k = p.kappa;
   const double rc = p.major_radius, rr = p.minor_radius;
-  const double rc10 = 0.1 * rc, rr10 = 0.1 * rr, rc_half = -0.5 * rc, rr_half = -0.5 * rr;
   const double slope_pitch = g.slope * g.pitch;
   const double h = g.half, L = g.length;
   const V zero = {}, one = zero + 1.0;
   // per chunk and lane group: u, the terms of the end vertices, the crest's and root's z maps
-  V ux_s[C / W], uy_s[C / W], m_t_s[C / W], az_s[C / W], a_up_s[C / W], e_t_s[C / W],
-      b_u_s[C / W], bz_s[C / W], b_up_s[C / W], c_u_s[C / W], c_up_s[C / W], z0c_s[C / W],
-      z1c_s[C / W], z0r_s[C / W], z1r_s[C / W];
+  V ux_s[C / W], uy_s[C / W], z0c_s[C / W], z1c_s[C / W], z0r_s[C / W], z1r_s[C / W];
+  VertexTerms<V> terms_s[C / W];
   double crs_a[C], ok_a[C];
   V phase_s[C / W];
   double prev_ux = 0.0, prev_uy = 0.0, prev_psi = 0.0;
@@ -331,15 +378,6 @@ template <int W>
       const V a_up = ax * upx + ay * upy;
       const V b_u = bx * ux + by * uy, b_up = bx * upx + by * upy;
       const V c_u = cx * ux + cy * uy, c_up = cx * upx + cy * upy;
-      m_t_s[q] = m_t;
-      az_s[q] = az;
-      a_up_s[q] = a_up;
-      e_t_s[q] = e_t;
-      b_u_s[q] = b_u;
-      bz_s[q] = bz;
-      b_up_s[q] = b_up;
-      c_u_s[q] = c_u;
-      c_up_s[q] = c_up;
       put(&f0.m_t, m_t);
       put(&f0.e_t, e_t);
       put(&f0.a_z, az);
@@ -355,27 +393,27 @@ template <int W>
         f.t_z = p.tz;
         f.c_z = cz;
       }
-      // MakeVertexMap for r = rc (crest) and r = rr (root); r10 = 0.1 r, r_half = -0.5 r
-      auto vertex_map = [&](double r, double r10, double r_half, SectionFrame::VertexMap* m0,
-                            V* z0_out, V* z1_out) __attribute__((always_inline)) {
-        const V den = r * a_up + k * az;
-        const auto ok = (den < 0.0 ? -den : den) > r10;
-        const V inv = -1.0 / den;
-        const V d0 = ok ? m_t * inv : zero, d1 = ok ? az * inv : zero;
-        const V tb = r * b_up + k * bz, tc = r * c_up + k * cz;
-        put(&m0->d0, d0);
-        put(&m0->d1, d1);
-        put(&m0->rho0, e_t + r * b_u + d0 * tb);
-        put(&m0->rho1, bz + d1 * tb);
-        put(&m0->rho2, r_half * b_u);
-        *z0_out = p.tz + r * c_u + d0 * tc;
-        *z1_out = cz + d1 * tc;
-        put(&m0->z0, *z0_out);
-        put(&m0->z1, *z1_out);
-        put(&m0->z2, r_half * c_u);
+      // MakeVertexMap for the crest (r = rc) and the root (r = rr)
+      const VertexTerms<V> terms{m_t, az, a_up, e_t, b_u, bz, b_up, zero + p.tz, c_u, zero + cz,
+                                 c_up};
+      terms_s[q] = terms;
+      auto vertex_map = [&](double r, SectionFrame::VertexMap* m0, V* z0, V* z1)
+                            __attribute__((always_inline)) {
+        VertexMapTerms<V> v;
+        VertexMapOf(terms, k, r, &v);
+        put(&m0->d0, v.d0);
+        put(&m0->d1, v.d1);
+        put(&m0->rho0, v.rho0);
+        put(&m0->rho1, v.rho1);
+        put(&m0->rho2, v.rho2);
+        put(&m0->z0, v.z0);
+        put(&m0->z1, v.z1);
+        put(&m0->z2, v.z2);
+        *z0 = v.z0;
+        *z1 = v.z1;
       };
-      vertex_map(rc, rc10, rc_half, &f0.crest, &z0c_s[q], &z1c_s[q]);
-      vertex_map(rr, rr10, rr_half, &f0.root, &z0r_s[q], &z1r_s[q]);
+      vertex_map(rc, &f0.crest, &z0c_s[q], &z1c_s[q]);
+      vertex_map(rr, &f0.root, &z0r_s[q], &z1r_s[q]);
     }
     if (odd) {  // FillSectionFrame's fall-back somewhere: all of them as it does them
       PhaseHint hint;
@@ -398,15 +436,10 @@ template <int W>
       }
       const V hc = px * cos_d + py * sin_d, hs = py * cos_d - px * sin_d;
       const V cr = hc * uy - hs * ux, dt = hc * ux + hs * uy;
-      const V acr = cr < 0.0 ? -cr : cr;
-      const V x2 = cr * cr;
-      const V short_series = 1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40));
-      const V long_series =
-          1.0 + x2 * (1.0 / 6 + x2 * (3.0 / 40 + x2 * (5.0 / 112 + x2 * (35.0 / 1152 +
-          x2 * (63.0 / 2816 + x2 * (231.0 / 13312))))));
-      const V series = x2 < 1e-8 ? short_series : long_series;
+      V series;
+      AsinOverX<V>(cr * cr, &series);
       const V crs = cr * series;
-      const V ok = (dt > 0.0) & (acr < 0.02) ? one : zero;
+      const V ok = (dt > 0.0) & ((cr < 0.0 ? -cr : cr) < 0.02) ? one : zero;
       __builtin_memcpy(crs_a + q * W, &crs, sizeof(V));
       __builtin_memcpy(ok_a + q * W, &ok, sizeof(V));
     }
@@ -417,16 +450,12 @@ template <int W>
         const int j = j0 + i;
         double psi;
         if (j > 0 && ok_a[i] != 0.0) {
-          psi = (prev_psi - dphi) + crs_a[i];
-          if (psi > kPi) psi -= kTwoPi;
-          if (psi < -kPi) psi += kTwoPi;
+          psi = WrapPsi((prev_psi - dphi) + crs_a[i]);
         } else {
           psi = std::atan2(uy_s[i / W][i % W], ux_s[i / W][i % W]);
         }
         out[j].psi = psi;
-        double phase = p.kappa * psi;
-        if (phase < 0.0) phase += p.pitch;
-        if (phase >= p.pitch) phase -= p.pitch;
+        const double phase = ScrewPhase(p.kappa, p.pitch, psi);
         out[j].screw_phase = phase;
         phase_a[i] = phase;
         prev_psi = psi;
@@ -449,12 +478,8 @@ template <int W>
         const V t = qq - (qq < tr ? tr - 1.0 : tr);
         const V t1 = 1.0 - t;
         const V r = g.major_radius - slope_pitch * (t1 < t ? t1 : t);
-        const V den = r * a_up_s[q] + k * az_s[q];
-        const V aden = den < 0.0 ? -den : den;
-        const V delta = aden > 0.1 * r ? -(m_t_s[q] + u_ax * az_s[q]) / den : zero;
-        const V rrr = r * (1.0 - 0.5 * delta * delta), rd = r * delta, ua = u_ax + k * delta;
-        const V vr = e_t_s[q] + rrr * b_u_s[q] + rd * b_up_s[q] + ua * bz_s[q];
-        const V vz = p.tz + rrr * c_u_s[q] + rd * c_up_s[q] + ua * cz;
+        V vr, vz;
+        ScrewVertexOf(terms_s[q], k, r, u_ax, &vr, &vz);
         put(e == 0 ? &e0.tip_rho : &e0.end_rho, vr);
         put(e == 0 ? &e0.tip_z : &e0.end_z, vz);
       }
@@ -516,15 +541,10 @@ template <int W>
   }
 }
 
-// The screw's section vertex for a point (r, u_ax) of its matching half-plane (the
-// formulas of SectionFrame for one point).
+// ScrewVertexOf for one section's frame.
 inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_ax, double* rho,
                         double* z) {
-  const double den = r * f.a_up + kappa * f.a_z;
-  const double delta = std::abs(den) > 0.1 * r ? -(f.m_t + u_ax * f.a_z) / den : 0.0;
-  const double rr = r * (1.0 - 0.5 * delta * delta), rd = r * delta, ua = u_ax + kappa * delta;
-  *rho = f.e_t + rr * f.b_u + rd * f.b_up + ua * f.b_z;
-  *z = f.t_z + rr * f.c_u + rd * f.c_up + ua * f.c_z;
+  ScrewVertexOf(TermsOf(f), kappa, r, u_ax, rho, z);
 }
 
 // Writes the screw's section polyline with z ascending: vertices rho[i], z[i]; per segment i
