@@ -118,26 +118,38 @@ def bare_mj_step_fns() -> tuple:
 
 
 def section_cost(repeats: int) -> None:
+    """Section 1: the four screws' wrench batches timed in one interleaved loop (best of
+    ``4 * repeats`` rounds, interleaved_best), so a slow spell of the machine lands on all four
+    thread counts alike instead of on one of them (timed one after another, the printed spread
+    moved between +-9 % and +-42 % from run to run on a noisy VM)."""
     print("\n== 1. wrench time vs engaged threads (default sections, loaded, turning) ==")
     p, c1, c2 = 1.30e-3, 5.0e-3, 3.8e-3
-    print(f"{'threads':>8} {'sections':>8} {'us/wrench':>10} {'ns/thread':>10} {'pieces':>7}")
-    per_thread = []
-    for n in (2, 8, 32, 128):
+    threads = (2, 8, 32, 128)
+    fns, batch, pieces, sections = {}, {}, {}, {}
+    for n in threads:
         geo = ThreadGeometry(pitch=p, major_radius=c1, minor_radius=c2, length=n * p)
         m = ThreadModel(geo)
         X, V = loaded(m, n), turning(geo)
-        t = wrench_time(m, X, V, repeats, batch=max(20, 2000 // n))
+        batch[n] = max(20, 2000 // n)  # ~2000 thread-wrenches per timed call
+        fns[n] = wrench_batch_fn(m, X, V, batch[n])
+        pieces[n] = m.wrench_details(X, V).pieces
+        sections[n] = m.sections
+    best = interleaved_best(fns, 4 * repeats)
+    print(f"(best of {4 * repeats} interleaved rounds)")
+    print(f"{'threads':>8} {'sections':>8} {'us/wrench':>10} {'ns/thread':>10} {'pieces':>7}")
+    per_thread = []
+    for n in threads:
+        t = best[n] / batch[n]
         per_thread.append(t / n)
-        pieces = m.wrench_details(X, V).pieces
-        print(f"{n:8d} {m.sections:8d} {t * 1e6:10.2f} {t / n * 1e9:10.1f} {pieces:7d}")
+        print(f"{n:8d} {sections[n]:8d} {t * 1e6:10.2f} {t / n * 1e9:10.1f} {pieces[n]:7d}")
     mean = np.mean(per_thread)
     spread = (max(per_thread) - min(per_thread)) / 2 / mean
-    sections = ThreadModel(ThreadGeometry.paper()).sections
+    default_sections = ThreadModel(ThreadGeometry.paper()).sections
     print(
         f"cost per thread: mean {mean * 1e9:.1f} ns, spread +-{spread * 100:.0f} % "
-        f"(target +-25 %); per thread-section {mean / sections * 1e9:.1f} ns"
+        f"(target +-25 %); per thread-section {mean / default_sections * 1e9:.1f} ns"
     )
-    print_affine_fit((2, 8, 32, 128), per_thread, sections)
+    print_affine_fit(threads, per_thread, default_sections)
 
 
 def affine_fit(threads, per_thread) -> tuple[float, float]:

@@ -23,15 +23,39 @@ inline std::string shape_str(const py::array& a) {
   return os.str();
 }
 
-// Convert to a finite float64 array of exactly (rows, cols) (cols = 0 for a vector).
-inline py::array_t<double, py::array::c_style | py::array::forcecast> as_array(
-    const char* name, const py::handle& obj, py::ssize_t rows, py::ssize_t cols = 0) {
-  py::array_t<double, py::array::c_style | py::array::forcecast> a;
+// Whether p[0..n) are all finite: x * 0 is 0 for a finite x and NaN for an infinity or a NaN,
+// and a NaN stays in a sum. Two running sums, no branch, the count read once: a batch call
+// checks ~20 values per wrench (`i < a.size()` recomputed the array's size each time).
+inline bool all_finite(const double* p, py::ssize_t n) {
+  double s0 = 0.0, s1 = 0.0;
+  py::ssize_t i = 0;
+  for (; i + 1 < n; i += 2) {
+    s0 += p[i] * 0.0;
+    s1 += p[i + 1] * 0.0;
+  }
+  if (i < n) s0 += p[i] * 0.0;
+  return s0 + s1 == 0.0;
+}
+
+using ArrayD = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// obj as a C-contiguous float64 array (converted only where it is not one already), or a
+// TypeError naming it.
+inline ArrayD to_array(const char* name, const py::handle& obj) {
+  // a null handle to start with: a default-constructed array_t makes an empty numpy array
+  auto a = py::reinterpret_steal<ArrayD>(py::handle());
   try {
-    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+    a = ArrayD::ensure(obj);
   } catch (const py::error_already_set&) {
   }
   if (!a) throw py::type_error(std::string(name) + " must be an array of numbers");
+  return a;
+}
+
+// Convert to a finite float64 array of exactly (rows, cols) (cols = 0 for a vector).
+inline ArrayD as_array(const char* name, const py::handle& obj, py::ssize_t rows,
+                       py::ssize_t cols = 0) {
+  ArrayD a = to_array(name, obj);
   const bool ok = cols == 0 ? (a.ndim() == 1 && a.shape(0) == rows)
                             : (a.ndim() == 2 && a.shape(0) == rows && a.shape(1) == cols);
   if (!ok) {
@@ -40,10 +64,7 @@ inline py::array_t<double, py::array::c_style | py::array::forcecast> as_array(
        << ", got " << shape_str(a);
     throw py::value_error(os.str());
   }
-  const double* p = a.data();
-  for (py::ssize_t i = 0; i < a.size(); ++i) {
-    if (!std::isfinite(p[i])) throw py::value_error(std::string(name) + " must be finite");
-  }
+  if (!all_finite(a.data(), a.size())) throw py::value_error(std::string(name) + " must be finite");
   return a;
 }
 

@@ -35,12 +35,7 @@ py::array_t<double> np(const Eigen::MatrixBase<Derived>& x) {
 
 // (6,) that may hold +inf (a limit that is off); shape errors as in as_array.
 Vector6 as_limit6(const char* name, const py::handle& obj) {
-  py::array_t<double, py::array::c_style | py::array::forcecast> a;
-  try {
-    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  } catch (const py::error_already_set&) {
-  }
-  if (!a) throw py::type_error(std::string(name) + " must be an array of numbers");
+  ArrayD a = to_array(name, obj);
   if (a.ndim() != 1 || a.shape(0) != 6)
     throw py::value_error(std::string(name) + " must have shape (6,), got " + shape_str(a));
   Vector6 v = Eigen::Map<const Vector6>(a.data());

@@ -289,12 +289,10 @@ dropout, q_noise_std (7,), qd_noise_std (7,) (SI; missing keys: off).)doc")
       .def(
           "sample_batch",
           [](SensorModel& s, const py::object& obj) {
-            auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-            if (!a) throw py::type_error("wrenches must be an array of numbers");
+            ArrayD a = to_array("wrenches", obj);
             if (a.ndim() != 2 || a.shape(1) != 6)
               throw py::value_error("wrenches must have shape (n, 6), got " + shape_str(a));
-            for (py::ssize_t i = 0; i < a.size(); ++i)
-              if (!std::isfinite(a.data()[i])) throw py::value_error("wrenches must be finite");
+            if (!all_finite(a.data(), a.size())) throw py::value_error("wrenches must be finite");
             const py::ssize_t n = a.shape(0);
             py::array_t<double> out({n, static_cast<py::ssize_t>(6)});
             const double* in = a.data();

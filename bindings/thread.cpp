@@ -39,12 +39,17 @@ std::string Num(double x) {
   return os.str();
 }
 
-// Throws ValueError unless M is a rigid transform (orthonormal rotation, det +1, last row
-// [0, 0, 0, 1]); M is finite already.
-void CheckRigid(const std::string& name, const double* m) {
+// Throws ValueError unless m (4 x 4, row-major, finite already) is a rigid transform
+// (orthonormal rotation, det +1, last row [0, 0, 0, 1]). The message names `base`, or
+// `base[index]` for index >= 0, the name made only when it throws (wrench_batch checks every
+// pose of a batch).
+void CheckRigid(const char* base, py::ssize_t index, const double* m) {
+  auto name = [&] {
+    return index < 0 ? std::string(base) : std::string(base) + "[" + std::to_string(index) + "]";
+  };
   if (std::abs(m[12]) > 1e-9 || std::abs(m[13]) > 1e-9 || std::abs(m[14]) > 1e-9 ||
       std::abs(m[15] - 1.0) > 1e-9) {
-    throw py::value_error(name + " must be a homogeneous transform with last row [0, 0, 0, 1], got [" +
+    throw py::value_error(name() + " must be a homogeneous transform with last row [0, 0, 0, 1], got [" +
                           Num(m[12]) + ", " + Num(m[13]) + ", " + Num(m[14]) + ", " +
                           Num(m[15]) + "]");
   }
@@ -53,7 +58,7 @@ void CheckRigid(const std::string& name, const double* m) {
   const double err = (R.transpose() * R - Matrix3::Identity()).cwiseAbs().maxCoeff();
   const double det = R.determinant();
   if (!(err <= 1e-6) || !(det > 0.0)) {
-    throw py::value_error(name + " must be a rigid transform: its rotation block must be "
+    throw py::value_error(name() + " must be a rigid transform: its rotation block must be "
                           "orthonormal with determinant +1, got max|R^T R - I| = " + Num(err) +
                           ", det(R) = " + Num(det));
   }
@@ -67,7 +72,7 @@ Isometry3 ToPose(const double* m) {
 
 Isometry3 AsPose(const py::handle& obj) {
   auto a = as_array("X_hs", obj, 4, 4);
-  CheckRigid("X_hs", a.data());
+  CheckRigid("X_hs", -1, a.data());
   return ToPose(a.data());
 }
 
@@ -99,26 +104,18 @@ py::array_t<double> Profile(const double* rho, const double* z, size_t n) {
   return a;
 }
 
-using ArrayF = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using ArrayF = ArrayD;
 
 ArrayF AsStack(const char* name, const py::handle& obj, py::ssize_t rows, py::ssize_t cols,
                const char* shape_text) {
-  ArrayF a;
-  try {
-    a = ArrayF::ensure(obj);
-  } catch (const py::error_already_set&) {
-  }
-  if (!a) throw py::type_error(std::string(name) + " must be an array of numbers");
+  ArrayF a = to_array(name, obj);
   const bool ok = cols == 0 ? (a.ndim() == 2 && a.shape(1) == rows)
                             : (a.ndim() == 3 && a.shape(1) == rows && a.shape(2) == cols);
   if (!ok) {
     throw py::value_error(std::string(name) + " must have shape " + shape_text + ", got " +
                           shape_str(a));
   }
-  const double* p = a.data();
-  for (py::ssize_t i = 0; i < a.size(); ++i) {
-    if (!std::isfinite(p[i])) throw py::value_error(std::string(name) + " must be finite");
-  }
+  if (!all_finite(a.data(), a.size())) throw py::value_error(std::string(name) + " must be finite");
   return a;
 }
 
@@ -238,7 +235,7 @@ void bind_thread(py::module_& m) {
           [](const BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
             ArrayF X = AsStack("X_hs", X_hs, 4, 4, "(n, 4, 4)");
             const py::ssize_t n = X.shape(0);
-            ArrayF V;
+            auto V = py::reinterpret_steal<ArrayF>(py::handle());  // (none: null)
             if (!V_hs.is_none()) {
               V = AsStack("V_hs", V_hs, 6, 0, "(n, 6)");
               if (V.shape(0) != n) {
@@ -248,7 +245,7 @@ void bind_thread(py::module_& m) {
             }
             const double* xp = X.data();
             for (py::ssize_t i = 0; i < n; ++i) {
-              CheckRigid("X_hs[" + std::to_string(i) + "]", xp + 16 * i);
+              CheckRigid("X_hs", i, xp + 16 * i);
             }
             const double* vp = V_hs.is_none() ? nullptr : V.data();
             py::array_t<double> out({n, static_cast<py::ssize_t>(6)});
