@@ -39,11 +39,13 @@ inline bool all_finite(const double* p, py::ssize_t n) {
 
 using ArrayD = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+// An ArrayD holding nothing (a default-constructed array_t makes an empty numpy array).
+inline ArrayD null_array() { return py::reinterpret_steal<ArrayD>(py::handle()); }
+
 // obj as a C-contiguous float64 array (converted only where it is not one already), or a
 // TypeError naming it.
 inline ArrayD to_array(const char* name, const py::handle& obj) {
-  // a null handle to start with: a default-constructed array_t makes an empty numpy array
-  auto a = py::reinterpret_steal<ArrayD>(py::handle());
+  ArrayD a = null_array();
   try {
     a = ArrayD::ensure(obj);
   } catch (const py::error_already_set&) {

@@ -104,11 +104,9 @@ py::array_t<double> Profile(const double* rho, const double* z, size_t n) {
   return a;
 }
 
-using ArrayF = ArrayD;
-
-ArrayF AsStack(const char* name, const py::handle& obj, py::ssize_t rows, py::ssize_t cols,
+ArrayD AsStack(const char* name, const py::handle& obj, py::ssize_t rows, py::ssize_t cols,
                const char* shape_text) {
-  ArrayF a = to_array(name, obj);
+  ArrayD a = to_array(name, obj);
   const bool ok = cols == 0 ? (a.ndim() == 2 && a.shape(1) == rows)
                             : (a.ndim() == 3 && a.shape(1) == rows && a.shape(2) == cols);
   if (!ok) {
@@ -233,9 +231,9 @@ void bind_thread(py::module_& m) {
       .def(
           "wrench_batch",
           [](const BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
-            ArrayF X = AsStack("X_hs", X_hs, 4, 4, "(n, 4, 4)");
+            ArrayD X = AsStack("X_hs", X_hs, 4, 4, "(n, 4, 4)");
             const py::ssize_t n = X.shape(0);
-            auto V = py::reinterpret_steal<ArrayF>(py::handle());  // (none: null)
+            ArrayD V = null_array();  // (V_hs None: stays null)
             if (!V_hs.is_none()) {
               V = AsStack("V_hs", V_hs, 6, 0, "(n, 6)");
               if (V.shape(0) != n) {

@@ -93,7 +93,7 @@ def test_the_baseline_frames_give_the_same_bits_two_or_four_sections_at_a_time()
     counts on and off a multiple of four and past one chunk (16), refinement on and off, and
     a pose that takes the frames' scalar fall-back."""
     core = screwsim._core
-    before = screwsim.thread_kernel()
+    before, lanes_before = screwsim.thread_kernel(), core._thread_frame_lanes()
     screwsim.set_thread_kernel("baseline")
     try:
         for sections in (1, 3, 10, 16, 17, 33, 70):
@@ -112,7 +112,7 @@ def test_the_baseline_frames_give_the_same_bits_two_or_four_sections_at_a_time()
                 assert np.isfinite(out[4]).all()
                 assert np.abs(out[4]).max() > 1.0  # in contact
     finally:
-        core._set_thread_frame_lanes(4)
+        core._set_thread_frame_lanes(lanes_before)
         screwsim.set_thread_kernel(before)
 
 
