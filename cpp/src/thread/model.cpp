@@ -477,6 +477,22 @@ template <bool kAvx2>
   AddPieceForces(c, fp, sums);
 }
 
+// FramedScrewProfile, once per kernel: a function of its own (inlined, its loops made the
+// kernel's sweep ~5 % slower per thread).
+[[gnu::noinline]] int FramedProfile(const ProfileConsts& screw, const SectionFrame& f,
+                                    double* rho, double* z, double* drho_dz, double* slope,
+                                    bool* strict) {
+  return FramedScrewProfile(screw, f, rho, z, drho_dz, slope, strict);
+}
+#if SCREWSIM_AVX2_KERNEL
+[[gnu::noinline]] SCREWSIM_TARGET_AVX2 int FramedProfileAvx2(const ProfileConsts& screw,
+                                                             const SectionFrame& f, double* rho,
+                                                             double* z, double* drho_dz,
+                                                             double* slope, bool* strict) {
+  return FramedScrewProfile(screw, f, rho, z, drho_dz, slope, strict);
+}
+#endif
+
 // The kernel's ScrewProfile.
 template <bool kAvx2>
 [[gnu::always_inline]] inline int KernelScrewProfile(const ProfileConsts& screw,
@@ -484,6 +500,13 @@ template <bool kAvx2>
                                                      double z_max, double* rho, double* z,
                                                      double* drho_dz, double* slope,
                                                      bool* strict) {
+  // a base section's frame with its grid range: straight to the writing
+  if (FrameHasGrid(f, z_min, z_max)) {
+#if SCREWSIM_AVX2_KERNEL
+    if constexpr (kAvx2) return FramedProfileAvx2(screw, f, rho, z, drho_dz, slope, strict);
+#endif
+    return FramedProfile(screw, f, rho, z, drho_dz, slope, strict);
+  }
 #if SCREWSIM_AVX2_KERNEL
   if constexpr (kAvx2) {
     return ScrewProfileAvx2(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);

@@ -16,9 +16,6 @@ inline double ProfileRadius(const ProfileConsts& g, double w) {
   return g.major_radius - g.slope * g.pitch * std::min(t, 1.0 - t);
 }
 
-// Slope dr/du on grid interval m (from vertex m to m + 1): crests at even m.
-inline double IntervalSlope(long m, double s) { return (m % 2 == 0) ? -s : s; }
-
 // The largest m with m h <= x, and the smallest with m h >= x (inv_h = 1 / h; no libm call
 // or division: |x / h| is far below 2^62 here, and the product's rounding is corrected).
 inline long FloorDiv(double x, double h, double inv_h) {
@@ -37,18 +34,6 @@ inline long CeilDiv(double x, double h, double inv_h) {
   else if ((t - 1) * h >= x) --t;
   return t;
 }
-
-// The vertices of a triangle-wave grid u_m = phase + m h (m even: crest) covering [lo, hi],
-// clipped to [0, top]: the first vertex is the grid vertex at or below lo, or the end 0; then
-// the grid vertices m_first + 1 .. m_last strictly inside; the last is the grid vertex
-// m_end (at or above hi) or the end `top`. m_first is the grid interval that starts at (or
-// contains) the first vertex.
-struct GridRange {
-  long m_first = 0, m_last = 0, m_end = 0;
-  bool start_on_grid = false, end_on_grid = false;
-  double u_start = 0.0, u_end = 0.0;
-  int count() const { return static_cast<int>(m_last - m_first) + 2; }
-};
 
 bool MakeGridRange(double phase, double h, double inv_h, double lo, double hi, double top,
                    GridRange* g) {
@@ -74,29 +59,15 @@ bool MakeGridRange(double phase, double h, double inv_h, double lo, double hi, d
   return true;
 }
 
-// Writes the segment slopes drho/dz (0 for zero-length segments), first making z
-// non-decreasing where it is not (only past ~30 deg of tilt).
-// Returns whether z is strictly increasing.
-bool FinishProfile(const double* rho, double* z, double* drho_dz, int n) {
-  bool sorted = true, strict = true;
+}  // namespace
+
+void SortProfile(const double* rho, double* z, double* drho_dz, int n) {
+  for (int i = 1; i < n; ++i) z[i] = std::max(z[i], z[i - 1]);
   for (int i = 0; i + 1 < n; ++i) {
     const double dz = z[i + 1] - z[i];
-    sorted &= dz >= 0.0;
-    strict &= dz > 0.0;
     drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
   }
-  if (!sorted) {
-    for (int i = 1; i < n; ++i) z[i] = std::max(z[i], z[i - 1]);
-    for (int i = 0; i + 1 < n; ++i) {
-      const double dz = z[i + 1] - z[i];
-      drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
-    }
-  }
-  drho_dz[n - 1] = 0.0;
-  return strict;
 }
-
-}  // namespace
 
 SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs, double cos_phi,
                               double sin_phi, const PhaseHint* hint) {
@@ -110,77 +81,49 @@ namespace {
                                                    double z_max, double* rho, double* z,
                                                    double* drho_dz, double* slope,
                                                    bool* strict) {
-  const double h = screw.half, L = screw.length, s = screw.slope;
+  if (FrameHasGrid(f, z_min, z_max)) {
+    return FramedScrewProfile(screw, f, rho, z, drho_dz, slope, strict);
+  }
+  const SectionFrame::BaseExtras& x = f.extra;
+  const double h = screw.half, L = screw.length;
   const double kappa = screw.kappa;
   const double phase = f.screw_phase;
-  const SectionFrame::BaseExtras& x = f.extra;
   GridRange g;
-  if (x.has != 0.0 && x.grid != 0.0 && z_min == x.z_min && z_max == x.z_max) {
-    // worked out with the frame, for this window (FillSectionFrames)
-    if (x.grid_empty != 0.0) return 0;
-    g.m_first = static_cast<long>(x.m_first);
-    g.m_last = static_cast<long>(x.m_last);
-    g.m_end = static_cast<long>(x.m_end);
-    g.start_on_grid = x.start_on_grid != 0.0;
-    g.end_on_grid = x.end_on_grid != 0.0;
-    g.u_start = x.u_start;
-    g.u_end = x.u_end;
-  } else {
-    // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
-    // crest and the root map, padded by half a pitch.
-    double u_lo = 0.0, u_hi = L;
-    // (the delta^2 terms are far below the padding)
-    if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
-      const double inv = 1.0 / (f.crest.z1 * f.root.z1);
-      const double ic = f.root.z1 * inv, ir = f.crest.z1 * inv;
-      const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
-                           (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
-      u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
-      u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
-      if (!(u_lo < u_hi)) return 0;
+  // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
+  // crest and the root map, padded by half a pitch.
+  double u_lo = 0.0, u_hi = L;
+  // (the delta^2 terms are far below the padding)
+  if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
+    const double inv = 1.0 / (f.crest.z1 * f.root.z1);
+    const double ic = f.root.z1 * inv, ir = f.crest.z1 * inv;
+    const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
+                         (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
+    u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
+    u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
+    if (!(u_lo < u_hi)) return 0;
+  }
+  if (!MakeGridRange(phase, h, screw.inv_half, u_lo, u_hi, L, &g)) return 0;
+  // the ends off the grid (u_start = 0, u_end = L): worked out with the frame, or here
+  double start_rho = 0.0, start_z = 0.0, end_rho = 0.0, end_z = 0.0;
+  if (!g.start_on_grid) {
+    if (x.has != 0.0) {
+      start_rho = x.tip_rho;
+      start_z = x.tip_z;
+    } else {
+      ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start, &start_rho,
+                  &start_z);
     }
-    if (!MakeGridRange(phase, h, screw.inv_half, u_lo, u_hi, L, &g)) return 0;
   }
-  const int n = g.count();
-  // z ascending: in every sane pose the screw's axis points out of the hole (s_z ~ -h_z), so
-  // z falls with u and the vertices are written from the back.
-  const bool backwards = f.crest.z1 < 0.0;
-  const int step = backwards ? -1 : 1;
-  int k = backwards ? n - 1 : 0;          // vertex index of the next vertex in u order
-  int sk = backwards ? n - 2 : 0;         // segment index of the next segment in u order
-  auto grid_vertex = [&](long m, double u) {
-    (m % 2 == 0 ? f.crest : f.root).Apply(u, &rho[k], &z[k]);
-  };
-  if (g.start_on_grid) {
-    grid_vertex(g.m_first, g.u_start);
-  } else if (x.has != 0.0) {  // (u_start = 0)
-    rho[k] = x.tip_rho;
-    z[k] = x.tip_z;
-  } else {
-    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start,
-                &rho[k], &z[k]);
+  if (!g.end_on_grid) {
+    if (x.has != 0.0) {
+      end_rho = x.end_rho;
+      end_z = x.end_z;
+    } else {
+      ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &end_rho, &end_z);
+    }
   }
-  slope[sk] = IntervalSlope(g.m_first, s);
-  k += step;
-  sk += step;
-  for (long m = g.m_first + 1; m <= g.m_last; ++m) {
-    grid_vertex(m, phase + m * h);
-    slope[sk] = IntervalSlope(m, s);
-    k += step;
-    sk += step;
-  }
-  if (g.end_on_grid) {
-    grid_vertex(g.m_end, g.u_end);
-  } else if (x.has != 0.0) {  // (u_end = L)
-    rho[k] = x.end_rho;
-    z[k] = x.end_z;
-  } else {
-    ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &rho[k],
-                &z[k]);
-  }
-  const bool is_strict = FinishProfile(rho, z, drho_dz, n);
-  if (strict != nullptr) *strict = is_strict;
-  return n;
+  return WriteScrewProfile(screw, f, g, start_rho, start_z, end_rho, end_z, rho, z, drho_dz,
+                           slope, strict);
 }
 
 }  // namespace

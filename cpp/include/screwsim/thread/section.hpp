@@ -303,12 +303,17 @@ struct FrameLanes {
   typedef double type __attribute__((vector_size(8 * W)));
 };
 
-// Lane by lane, the scalar truncation to a whole number (static_cast<long>) that
-// ScrewProfile's floors and ceilings start from.
+// The truncation to a whole number that ScrewProfile's floors and ceilings start from
+// (static_cast<long>), on all lanes at once: through 32-bit integers (cvttpd2dq and back, one
+// instruction each way instead of two per lane), which hold every value whose truncation is
+// used: |q| <= 2 length / pitch + 2 with length / pitch <= kMaxTurns (a window outside
+// [0, length] is empty, and its floors go unread).
 template <int W>
 [[gnu::always_inline]] inline void LaneTrunc(const typename FrameLanes<W>::type& q,
                                              typename FrameLanes<W>::type* t) {
-  for (int l = 0; l < W; ++l) (*t)[l] = static_cast<double>(static_cast<long>(q[l]));
+  typedef int I __attribute__((vector_size(4 * W)));
+  static_assert(2.0 * kMaxTurns + 2.0 < 2147483647.0, "LaneTrunc's range");
+  *t = __builtin_convertvector(__builtin_convertvector(q, I), typename FrameLanes<W>::type);
 }
 
 template <int W>
@@ -545,6 +550,126 @@ template <int W>
 inline void ScrewVertex(const SectionFrame& f, double kappa, double r, double u_ax, double* rho,
                         double* z) {
   ScrewVertexOf(TermsOf(f), kappa, r, u_ax, rho, z);
+}
+
+// The vertices of a triangle-wave grid u_m = phase + m h (m even: crest) covering [lo, hi],
+// clipped to [0, top]: the first vertex is the grid vertex at or below lo, or the end 0; then
+// the grid vertices m_first + 1 .. m_last strictly inside; the last is the grid vertex
+// m_end (at or above hi) or the end `top`. m_first is the grid interval that starts at (or
+// contains) the first vertex.
+struct GridRange {
+  long m_first = 0, m_last = 0, m_end = 0;
+  bool start_on_grid = false, end_on_grid = false;
+  double u_start = 0.0, u_end = 0.0;
+  int count() const { return static_cast<int>(m_last - m_first) + 2; }
+};
+
+// Slope dr/du on grid interval m (from vertex m to m + 1): crests at even m.
+inline double IntervalSlope(long m, double s) { return (m % 2 == 0) ? -s : s; }
+
+// Makes z non-decreasing and works the segment slopes drho/dz out again (FinishProfile's
+// rare case).
+void SortProfile(const double* rho, double* z, double* drho_dz, int n);
+
+// Works out the segment slopes drho/dz of a profile's n vertices (0 for zero-length
+// segments), first making z non-decreasing where it is not (only past ~30 deg of tilt).
+// Returns whether z is strictly increasing.
+[[gnu::always_inline]] inline bool FinishProfile(const double* rho, double* z, double* drho_dz,
+                                                 int n) {
+  bool sorted = true, strict = true;
+  for (int i = 0; i + 1 < n; ++i) {
+    const double dz = z[i + 1] - z[i];
+    sorted &= dz >= 0.0;
+    strict &= dz > 0.0;
+    drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
+  }
+  if (!sorted) SortProfile(rho, z, drho_dz, n);
+  drho_dz[n - 1] = 0.0;
+  return strict;
+}
+
+// ScrewProfile's vertices once its grid range g is known, in u order written from the front
+// (kBack false) or the back: the grid vertices from the crest and root maps, the ends off the
+// grid given ((start_rho, start_z) at u_start, (end_rho, end_z) at u_end), and the flank
+// slopes dr/du; then FinishProfile. Returns the vertex count.
+template <bool kBack>
+[[gnu::always_inline]] inline int WriteScrewVertices(const SectionFrame& f, const GridRange& g,
+                                                     double h, double s, double start_rho,
+                                                     double start_z, double end_rho,
+                                                     double end_z, double* rho, double* z,
+                                                     double* drho_dz, double* slope,
+                                                     bool* strict) {
+  const int n = g.count();
+  const double phase = f.screw_phase;
+  constexpr int step = kBack ? -1 : 1;
+  int k = kBack ? n - 1 : 0;   // vertex index of the next vertex in u order
+  int sk = kBack ? n - 2 : 0;  // segment index of the next segment in u order
+  if (g.start_on_grid) {
+    (g.m_first % 2 == 0 ? f.crest : f.root).Apply(g.u_start, &rho[k], &z[k]);
+  } else {
+    rho[k] = start_rho;
+    z[k] = start_z;
+  }
+  slope[sk] = IntervalSlope(g.m_first, s);
+  k += step;
+  sk += step;
+  for (long m = g.m_first + 1; m <= g.m_last; ++m) {
+    (m % 2 == 0 ? f.crest : f.root).Apply(phase + m * h, &rho[k], &z[k]);
+    slope[sk] = IntervalSlope(m, s);
+    k += step;
+    sk += step;
+  }
+  if (g.end_on_grid) {
+    (g.m_end % 2 == 0 ? f.crest : f.root).Apply(g.u_end, &rho[k], &z[k]);
+  } else {
+    rho[k] = end_rho;
+    z[k] = end_z;
+  }
+  const bool is_strict = FinishProfile(rho, z, drho_dz, n);
+  if (strict != nullptr) *strict = is_strict;
+  return n;
+}
+
+// The same, in z order: from the back in every sane pose (the screw's axis points out of the
+// hole, s_z ~ -h_z, so z falls with u).
+[[gnu::always_inline]] inline int WriteScrewProfile(const ProfileConsts& screw,
+                                                    const SectionFrame& f, const GridRange& g,
+                                                    double start_rho, double start_z,
+                                                    double end_rho, double end_z, double* rho,
+                                                    double* z, double* drho_dz, double* slope,
+                                                    bool* strict) {
+  if (f.crest.z1 < 0.0) {
+    return WriteScrewVertices<true>(f, g, screw.half, screw.slope, start_rho, start_z, end_rho,
+                                    end_z, rho, z, drho_dz, slope, strict);
+  }
+  return WriteScrewVertices<false>(f, g, screw.half, screw.slope, start_rho, start_z, end_rho,
+                                   end_z, rho, z, drho_dz, slope, strict);
+}
+
+// Whether FillSectionFrames worked out the frame's grid range for the axial window
+// [z_min, z_max] (it leaves a few to ScrewProfile, extra.grid 0; FillSectionFrame none).
+inline bool FrameHasGrid(const SectionFrame& f, double z_min, double z_max) {
+  const SectionFrame::BaseExtras& x = f.extra;
+  return x.has != 0.0 && x.grid != 0.0 && z_min == x.z_min && z_max == x.z_max;
+}
+
+// ScrewProfile for a frame with its grid range (FrameHasGrid), inline.
+[[gnu::always_inline]] inline int FramedScrewProfile(const ProfileConsts& screw,
+                                                     const SectionFrame& f, double* rho,
+                                                     double* z, double* drho_dz, double* slope,
+                                                     bool* strict) {
+  const SectionFrame::BaseExtras& x = f.extra;
+  if (x.grid_empty != 0.0) return 0;
+  GridRange g;
+  g.m_first = static_cast<long>(x.m_first);
+  g.m_last = static_cast<long>(x.m_last);
+  g.m_end = static_cast<long>(x.m_end);
+  g.start_on_grid = x.start_on_grid != 0.0;
+  g.end_on_grid = x.end_on_grid != 0.0;
+  g.u_start = x.u_start;
+  g.u_end = x.u_end;
+  return WriteScrewProfile(screw, f, g, x.tip_rho, x.tip_z, x.end_rho, x.end_z, rho, z, drho_dz,
+                           slope, strict);
 }
 
 // Writes the screw's section polyline with z ascending: vertices rho[i], z[i]; per segment i
