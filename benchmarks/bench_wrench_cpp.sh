@@ -22,6 +22,11 @@ for arg in SECTIONS REFINE ROUNDS; do
     exit 2
   fi
 done
+POSE=${POSE:-tip}
+if [ "$POSE" != tip ] && [ "$POSE" != bench ]; then
+  echo "bench_wrench_cpp.sh: POSE must be tip or bench, got '$POSE'" >&2
+  exit 2
+fi
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PYTHON:-python}
 EIGEN=$("$PY" - <<'PYEOF'
@@ -50,11 +55,6 @@ g++ -O3 -std=gnu++17 -DEIGEN_MPL2_ONLY -I "$ROOT/cpp/include" -I "$EIGEN" -I "$M
 "$BIN" 1 1 "$SECTIONS" "$REFINE" >/dev/null  # the model's own checks (sections, refine)
 echo "thread wrench in C++, $SECTIONS sections x refine $REFINE (best of $ROUNDS runs;" \
   "kernel: SCREWSIM_THREAD_KERNEL=${SCREWSIM_THREAD_KERNEL:-unset, so baseline}):"
-POSE=${POSE:-tip}
-if [ "$POSE" != tip ] && [ "$POSE" != bench ]; then
-  echo "bench_wrench_cpp.sh: POSE must be tip or bench, got '$POSE'" >&2
-  exit 2
-fi
 if [ "${CALLGRIND:-0}" = 1 ]; then
   refs() {  # instructions of one harness run: THREADS CALLS
     valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" "$1" "$2" "$SECTIONS" \
