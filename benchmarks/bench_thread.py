@@ -89,10 +89,6 @@ def with_kernel(kernel: str, fn):
     return run
 
 
-def wrench_time(model: ThreadModel, X, V, repeats: int, batch: int = WRENCH_BATCH) -> float:
-    return best_time(wrench_batch_fn(model, X, V, batch), repeats, 1) / batch
-
-
 def step_fn(m, d):
     """A callable running STEPS mj_steps from the same state each time."""
     mujoco.mj_forward(m, d)
