@@ -104,6 +104,28 @@ def test_a_hole_too_deep_to_store_gives_the_same_wrench_bit_for_bit():
             assert np.array_equal(near.wrench(X, V), deep.wrench(X, V))
 
 
+def test_a_screw_sunk_deep_in_its_hole_equals_the_reference_and_the_unstored_hole():
+    """A 3-turn screw wholly inside a 40-turn hole, 10 to 35 turns deep: each base section's
+    sweep starts from the stored hole profile's vertex near the screw's first z (not from the
+    entry), so the wrench must equal the reference and, bit for bit, the wrench with a hole
+    too deep to store (whose profiles are written per section for the screw's window)."""
+    short = PAPER.replace(length=3 * PAPER.pitch)
+    rng = np.random.default_rng(35)
+    for refine in (1, 4):
+        stored = ThreadModel(short, refine=refine, friction=0.2, hole_depth=40 * PAPER.pitch)
+        unstored = ThreadModel(short, refine=refine, friction=0.2, hole_depth=100.0)
+        compared, _ = _compare_with_reference(stored, rng, 12, (10.0, 35.0))
+        assert compared >= 6
+        loaded = 0
+        for _ in range(30):
+            X = random_pose(stored, rng, turns=(10.0, 35.0))
+            V = random_twist(rng)
+            w = stored.wrench(X, V)
+            assert np.array_equal(w, unstored.wrench(X, V))
+            loaded += np.linalg.norm(w[:3]) > 1e-3
+        assert loaded >= 15
+
+
 def test_batch_equals_single_calls_bit_for_bit(model):
     rng = np.random.default_rng(1)
     X = np.array([random_pose(model, rng) for _ in range(25)])

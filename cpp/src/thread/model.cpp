@@ -846,19 +846,27 @@ template <bool kAvx2>
     long first = 0;
     int nh;
     const double *h_rho = hr, *h_z = hz, *h_k = hk;
-    if (stored >= 0) {  // a base section: a window of the stored profile
-      int start = 0, n_full = 0;
+    if (stored >= 0) {  // a base section: the stored profile, from just above the screw
+      int n_full = 0;
       model.hole_section(stored, &h_rho, &h_z, &h_k, &n_full, &first);
-      if (sz[0] <= 0.0) {
-        // the screw reaches out of the hole: the window starts at the entry, like the stored
-        // profile, and the sweep stops at the screw's tip, so the whole profile gives the
-        // same strips (and labels) without HoleWindow's divisions
-        nh = n_full;
-      } else {
-        nh = HoleWindow(hole_c, lam, first, n_full, sz[0], sz[ns - 1], &start, &first);
-        h_rho += start;
-        h_z += start;
-        h_k += start;
+      nh = n_full;
+      if (sz[0] > 0.0 && sz[0] < hole_c.length) {
+        // Its vertex k >= 1 is grid vertex first + k, at z = lam + (first + k) p / 2: start two
+        // vertices below the one at or under the screw's first z (rounding may put that one a
+        // vertex off), and the sweep walks on to it. Its vertices past the screw's end are
+        // never read (the sweep stops there), so the strips and labels are those of the whole
+        // profile, at a multiply and a truncation instead of a window's floor and ceiling.
+        // (a branch, not a clamp: where the screw starts near the entry, as it mostly does, the
+        // sweep's reads then need not wait for the truncation)
+        const int at = static_cast<int>((sz[0] - lam) * hole_c.inv_half) - static_cast<int>(first);
+        if (at > 2) {
+          const int start = std::min(at - 2, n_full - 2);
+          h_rho += start;
+          h_z += start;
+          h_k += start;
+          nh -= start;
+          first += start;
+        }
       }
     } else {
       nh = HoleProfile(hole, lam, sz[0], sz[ns - 1], hr, hz, hk, &first);

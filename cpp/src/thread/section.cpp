@@ -176,23 +176,4 @@ int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, dou
   return n;
 }
 
-int HoleWindow(const ProfileConsts& hole, double lead_phase, long full_first, int full_n,
-               double z_min, double z_max, int* start, long* first_label) {
-  const double h = hole.half;
-  const double a = std::max(0.0, z_min), b = std::min(hole.length, z_max);
-  if (!(a < b) || full_n < 2) return 0;
-  const double inv_h = hole.inv_half;
-  // the window's first vertex: grid vertex m_lo when it lies in the hole (vertex m_lo - first
-  // of the full profile), else the end z = 0 (vertex 0); its last: grid vertex m_hi, or the
-  // end z = depth (the full profile's last vertex). As MakeGridRange: the same arithmetic.
-  const long m_lo = FloorDiv(a - lead_phase, h, inv_h), m_hi = CeilDiv(b - lead_phase, h, inv_h);
-  const int s = lead_phase + m_lo * h >= 0.0 ? static_cast<int>(m_lo - full_first) : 0;
-  const int e = lead_phase + m_hi * h <= hole.length ? static_cast<int>(m_hi - full_first)
-                                                     : full_n - 1;
-  if (e <= s) return 0;
-  *start = s;
-  *first_label = full_first + s;
-  return e - s + 1;
-}
-
 }  // namespace screwsim::thread

@@ -700,13 +700,6 @@ int ScrewProfileAvx2(const ProfileConsts& screw, const SectionFrame& f, double z
 int HoleProfile(const ThreadGeometry& hole, double lead_phase, double z_min, double z_max,
                 double* rho, double* z, double* drho_dz, long* first_label = nullptr);
 
-// The window of a hole profile written once over the whole depth (HoleProfile with z_min = -inf,
-// z_max = inf: full_n vertices, first label full_first) that HoleProfile(hole, lead_phase,
-// z_min, z_max) would write: its vertices are the full profile's [*start, *start + n), the
-// same numbers bit for bit. Returns n (0: nothing to write); *first_label as HoleProfile's.
-int HoleWindow(const ProfileConsts& hole, double lead_phase, long full_first, int full_n,
-               double z_min, double z_max, int* start, long* first_label);
-
 // Upper bound of the vertices either profile function writes for a thread of this length.
 inline int MaxProfileVertices(const ThreadGeometry& g) {
   return 2 * static_cast<int>(std::ceil(g.length / g.pitch)) + 8;
