@@ -75,7 +75,9 @@ int main(int argc, char** argv) {
     const double F = (y1 * s22 - s12 * y2) / det, b = (s11 * y2 - s12 * y1) / det;
     std::string name = argv[4 + l];
     name = name.substr(name.find_last_of('/') + 1);
-    if (name.size() > 3 && name.compare(name.size() - 3, 3, ".so") == 0) name.resize(name.size() - 3);
+    if (name.size() > 3 && name.compare(name.size() - 3, 3, ".so") == 0) {
+      name.resize(name.size() - 3);
+    }
     std::printf("%-12s", name.c_str());
     for (int i = 0; i < 4; ++i) std::printf(" %9.3f", best[4 * l + i] * 1e6);
     std::printf("  %7.3f %7.3f %6.2f %7.1f%%  %.12g\n", F, b, F / b, (hi - lo) / 2 / mean * 100,
