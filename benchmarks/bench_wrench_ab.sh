@@ -27,23 +27,9 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 REVS=("$@")
 [ ${#REVS[@]} -gt 0 ] || REVS=(HEAD .)
 PY=${PYTHON:-python}
-EIGEN=$("$PY" - <<'PYEOF'
-import os, sys
-for p in sys.path:
-    d = os.path.join(p, "cmeel.prefix", "include", "eigen3")
-    if os.path.isdir(d):
-        print(d)
-        break
-else:
-    print("/usr/include/eigen3")
-PYEOF
-)
-if [ ! -f "$EIGEN/Eigen/Core" ]; then
-  echo "bench_wrench_ab.sh: Eigen not found (looked in $EIGEN): pip install cmeel-eigen==3.4.1" \
-    "or apt-get install libeigen3-dev" >&2
-  exit 2
-fi
-MUJOCO_INC=$("$PY" -c "import mujoco, os; print(os.path.dirname(mujoco.HEADERS_DIR))")
+SCRIPT=bench_wrench_ab.sh
+# shellcheck source=_cpp_env.sh
+source "$ROOT/benchmarks/_cpp_env.sh"
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 LIBS=()

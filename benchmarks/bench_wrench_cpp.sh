@@ -29,24 +29,9 @@ if [ "$POSE" != tip ] && [ "$POSE" != bench ]; then
 fi
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PYTHON:-python}
-EIGEN=$("$PY" - <<'PYEOF'
-import os, sys
-for p in sys.path:
-    d = os.path.join(p, "cmeel.prefix", "include", "eigen3")
-    if os.path.isdir(d):
-        print(d)
-        break
-else:
-    print("/usr/include/eigen3")
-PYEOF
-)
-if [ ! -f "$EIGEN/Eigen/Core" ]; then
-  echo "bench_wrench_cpp.sh: Eigen not found (looked in $EIGEN); it is only a build" \
-    "requirement of the package: pip install cmeel-eigen==3.4.1 (as pyproject.toml)" \
-    "or apt-get install libeigen3-dev" >&2
-  exit 2
-fi
-MUJOCO_INC=$("$PY" -c "import mujoco, os; print(os.path.dirname(mujoco.HEADERS_DIR))")
+SCRIPT=bench_wrench_cpp.sh
+# shellcheck source=_cpp_env.sh
+source "$ROOT/benchmarks/_cpp_env.sh"
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 BIN=$TMP/wrench_harness

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bench_screw.hpp"
 #include "screwsim/thread/model.hpp"
 
 using namespace screwsim;
@@ -35,26 +36,15 @@ extern "C" __attribute__((visibility("default"))) int screwsim_ab_setup(int sect
   static std::string message;
   try {
     for (int i = 0; i < 4; ++i) {
-      const double n = kThreads[i];
-      ThreadGeometry g;
-      g.pitch = 1.3e-3;
-      g.major_radius = 5e-3;
-      g.minor_radius = 3.8e-3;
-      g.length = n * g.pitch;
-      ThreadGeometry h = g;
-      h.major_radius *= 1.07;
-      h.minor_radius *= 1.07;
+      ThreadGeometry g, h;
+      bench::BenchThreads(kThreads[i], &g, &h);
       ThreadSettings st;
       st.sections = sections;
       st.refine = refine;
       Case& c = g_cases[i];
       c.model.reset(new ThreadModel(g, h, st));
       c.data.reset(new ThreadData(*c.model));
-      // ThreadModel.centred_pose(n, axial_offset=free play + 30 um): R = Rz(2 pi n) Rx(pi)
-      const double a = 2.0 * kPi * n, co = std::cos(a), s = std::sin(a);
-      c.X.linear() << co, s, 0, s, -co, 0, 0, 0, -1;
-      c.X.translation() << 0, 0, n * g.pitch + c.model->axial_free_play() + 30e-6;
-      c.V << 0, 0, g.lead_per_radian(), 0, 0, 1.0;  // bench_thread.turning()
+      bench::BenchPose(*c.model, kThreads[i], &c.X, &c.V);
       c.calls = std::max(20, 2000 / kThreads[i]);   // as section 1's batches
     }
   } catch (const std::exception& e) {

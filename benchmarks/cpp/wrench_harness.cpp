@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "bench_screw.hpp"
 #include "screwsim/thread/model.hpp"
 
 using namespace screwsim;
@@ -32,14 +33,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "THREADS must be > 0 and CALLS >= 1\n");
     return 2;
   }
-  ThreadGeometry g;
-  g.pitch = 1.3e-3;
-  g.major_radius = 5e-3;
-  g.minor_radius = 3.8e-3;
-  g.length = n * g.pitch;
-  ThreadGeometry h = g;
-  h.major_radius *= 1.07;
-  h.minor_radius *= 1.07;
+  ThreadGeometry g, h;
+  bench::BenchThreads(n, &g, &h);
   ThreadSettings st;
   st.sections = std::atoi(argv[3]);
   st.refine = std::atoi(argv[4]);
@@ -54,11 +49,8 @@ int main(int argc, char** argv) {
       X.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
       X.translation() << 0, 0, n * g.pitch - push;
       V << 0, 0, -g.lead_per_radian(), 0, 0, -1.0;
-    } else {  // centred_pose(n, axial_offset=push): R = Rz(2 pi n) Rx(pi), as it computes it
-      const double a = 2.0 * kPi * n, c = std::cos(a), s = std::sin(a);
-      X.linear() << c, s, 0, s, -c, 0, 0, 0, -1;
-      X.translation() << 0, 0, n * g.pitch + push;
-      V << 0, 0, g.lead_per_radian(), 0, 0, 1.0;
+    } else {
+      bench::BenchPose(m, n, &X, &V);
     }
     double best = 1e9, check = 0.0;
     for (int r = 0; r < 400; ++r) {
