@@ -20,6 +20,10 @@ inline void BenchThreads(double turns, thread::ThreadGeometry* screw,
   hole->minor_radius *= 1.07;
 }
 
+// How far section 1 pushes the screw past the middle of its free play: out of the free play
+// by 30 um (bench_thread.loaded()).
+inline double BenchPush(const thread::ThreadModel& m) { return m.axial_free_play() + 30e-6; }
+
 // Section 1's pose and twist: ThreadModel.centred_pose(turns, axial_offset=free play + 30 um),
 // R = Rz(2 pi turns) Rx(pi) as it computes it (the push into the hole, so the tip is past the
 // hole's bottom), turning on its screw motion at 1 rad/s (bench_thread.turning()).
@@ -27,8 +31,8 @@ inline void BenchPose(const thread::ThreadModel& m, double turns, Isometry3* X, 
   const double a = 2.0 * thread::kPi * turns, c = std::cos(a), s = std::sin(a);
   *X = Isometry3::Identity();
   X->linear() << c, s, 0, s, -c, 0, 0, 0, -1;
-  const double push = m.axial_free_play() + 30e-6;  // (summed first, as in Python)
-  X->translation() << 0, 0, turns * m.screw().pitch + push;
+  // (the push summed first, as centred_pose gets it)
+  X->translation() << 0, 0, turns * m.screw().pitch + BenchPush(m);
   *V << 0, 0, m.screw().lead_per_radian(), 0, 0, 1.0;
 }
 

@@ -45,7 +45,7 @@ extern "C" __attribute__((visibility("default"))) int screwsim_ab_setup(int sect
       c.model.reset(new ThreadModel(g, h, st));
       c.data.reset(new ThreadData(*c.model));
       bench::BenchPose(*c.model, kThreads[i], &c.X, &c.V);
-      c.calls = std::max(20, 2000 / kThreads[i]);   // as section 1's batches
+      c.calls = std::max(20, 2000 / kThreads[i]);  // as section 1's batches
     }
   } catch (const std::exception& e) {
     message = e.what();

@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
     ThreadWrench w;
     Isometry3 X = Isometry3::Identity();
     Vector6 V;
-    const double push = m.axial_free_play() + 30e-6;
+    const double push = bench::BenchPush(m);
     if (pose == "tip") {  // s_z = -h_z, the tip n p - push deep
       X.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
       X.translation() << 0, 0, n * g.pitch - push;

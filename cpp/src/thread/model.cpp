@@ -851,13 +851,13 @@ template <bool kAvx2>
       model.hole_section(stored, &h_rho, &h_z, &h_k, &n_full, &first);
       nh = n_full;
       if (sz[0] > 0.0 && sz[0] < hole_c.length) {
-        // Its vertex k >= 1 is grid vertex first + k, at z = lam + (first + k) p / 2: start two
-        // vertices below the one at or under the screw's first z (rounding may put that one a
-        // vertex off), and the sweep walks on to it. Its vertices past the screw's end are
-        // never read (the sweep stops there), so the strips and labels are those of the whole
-        // profile, at a multiply and a truncation instead of a window's floor and ceiling.
-        // (a branch, not a clamp: where the screw starts near the entry, as it mostly does, the
-        // sweep's reads then need not wait for the truncation)
+        // The screw starts inside the hole (past its depth nothing overlaps and the sweep
+        // returns at once; below it the truncation stays in range). The stored vertex k >= 1
+        // is grid vertex first + k, at z = lam + (first + k) p / 2, and the sweep reads only
+        // from the segment under sz[0] to the screw's end: start two vertices below the
+        // truncated estimate of that segment (rounding may put it a vertex off) and let the
+        // sweep walk on, for the strips and labels of the whole profile. A branch, not a
+        // clamp: where the screw starts near the entry, the sweep need not wait for it.
         const int at = static_cast<int>((sz[0] - lam) * hole_c.inv_half) - static_cast<int>(first);
         if (at > 2) {
           const int start = std::min(at - 2, n_full - 2);
