@@ -55,7 +55,7 @@ constexpr double kRefineShare = 0.1;
 struct PieceCollector {
   enum Mode { kPlain, kBase, kSub };
   Mode mode = kPlain;
-  const SectionFrame* frame = nullptr;
+  Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ();  // the section's frame: b, c
   const double* slope = nullptr;  // screw flank slope per segment
   const double* seg_z = nullptr;  // screw vertex z (the segments' ends)
   double stiffness = 0.0;         // k: normal = k weight mr (plain, sub)
@@ -126,7 +126,7 @@ struct PieceCollector {
       }
       if (keep) {
         // area * (q - o) = mr b + mz c; the division waits for the vectorized pass
-        const Vector3 aq = mr * frame->b + mz * frame->c;
+        const Vector3 aq = mr * b + mz * c;
         qx[n] = aq.x();
         qy[n] = aq.y();
         qz[n] = aq.z();
@@ -477,19 +477,17 @@ template <bool kAvx2>
   AddPieceForces(c, fp, sums);
 }
 
-// FramedScrewProfile, once per kernel: a function of its own (inlined, its loops made the
-// kernel's sweep ~5 % slower per thread).
-[[gnu::noinline]] int FramedProfile(const ProfileConsts& screw, const SectionFrame& f,
-                                    double* rho, double* z, double* drho_dz, double* slope,
-                                    bool* strict) {
-  return FramedScrewProfile(screw, f, rho, z, drho_dz, slope, strict);
-}
 #if SCREWSIM_AVX2_KERNEL
+// BlockScrewProfile for the avx2-fma kernel, a function of its own: GCC inlines no function
+// compiled for AVX2 into the kernel's templates, which are compiled for no target. (The
+// baseline kernel inlines BlockScrewProfile: on an AMD EPYC the call cost 0.02-0.05 us of a
+// 2-thread wrench, and inlined the sweep was no slower per thread.)
 [[gnu::noinline]] SCREWSIM_TARGET_AVX2 int FramedProfileAvx2(const ProfileConsts& screw,
-                                                             const SectionFrame& f, double* rho,
-                                                             double* z, double* drho_dz,
-                                                             double* slope, bool* strict) {
-  return FramedScrewProfile(screw, f, rho, z, drho_dz, slope, strict);
+                                                             const FrameBlock& f, int l,
+                                                             double* rho, double* z,
+                                                             double* drho_dz, double* slope,
+                                                             bool* strict) {
+  return BlockScrewProfile(screw, f, l, rho, z, drho_dz, slope, strict);
 }
 #endif
 
@@ -500,19 +498,34 @@ template <bool kAvx2>
                                                      double z_max, double* rho, double* z,
                                                      double* drho_dz, double* slope,
                                                      bool* strict) {
-  // a base section's frame with its grid range: straight to the writing
-  if (FrameHasGrid(f, z_min, z_max)) {
-#if SCREWSIM_AVX2_KERNEL
-    if constexpr (kAvx2) return FramedProfileAvx2(screw, f, rho, z, drho_dz, slope, strict);
-#endif
-    return FramedProfile(screw, f, rho, z, drho_dz, slope, strict);
-  }
 #if SCREWSIM_AVX2_KERNEL
   if constexpr (kAvx2) {
     return ScrewProfileAvx2(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
   }
 #endif
   return ScrewProfile(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
+}
+
+// The kernel's ScrewProfile of base section lane l of a block (for the axial window the
+// blocks were made for).
+template <bool kAvx2>
+[[gnu::always_inline]] inline int KernelScrewProfile(const ProfileConsts& screw,
+                                                     const FrameBlock& f, int l, double z_min,
+                                                     double z_max, double* rho, double* z,
+                                                     double* drho_dz, double* slope,
+                                                     bool* strict) {
+  if (f.grid[l] != 0.0) {
+#if SCREWSIM_AVX2_KERNEL
+    if constexpr (kAvx2) return FramedProfileAvx2(screw, f, l, rho, z, drho_dz, slope, strict);
+#endif
+    return BlockScrewProfile(screw, f, l, rho, z, drho_dz, slope, strict);
+  }
+#if SCREWSIM_AVX2_KERNEL
+  if constexpr (kAvx2) {
+    return ScrewProfileAvx2(screw, f, l, z_min, z_max, rho, z, drho_dz, slope, strict);
+  }
+#endif
+  return ScrewProfile(screw, f, l, z_min, z_max, rho, z, drho_dz, slope, strict);
 }
 
 // Records each region's polygon, area and centroid (for CalcThreadSection).
@@ -662,7 +675,8 @@ ThreadData::ThreadData(const ThreadModel& model) {
   // a section has fewer pieces than merged breakpoints
   // pieces of up to ~16 sections per batch (a section has fewer pieces than ns + nh)
   piece_capacity = std::max(512, ns + nh);
-  frames.resize(model.sections() + kFrameLanes - 1);  // (FillSectionFrames' padding)
+  frames.resize(model.sections());
+  frame_blocks.resize((model.sections() + kFrameLanes - 1) / kFrameLanes);
   for (auto* v : {&piece_qx, &piece_qy, &piece_qz, &piece_area, &piece_normal, &piece_slope}) {
     v->resize(piece_capacity);
   }
@@ -691,35 +705,50 @@ ThreadData::ThreadData(const ThreadModel& model) {
 namespace {
 
 // The base sections' frames, all of them before the sweeps, with the screw profiles' end
-// vertices and grid ranges (FillSectionFrames): W sections per step, 4 with AVX where the CPU
-// has it (every CPU the mujoco wheel runs on), else 2 (SSE2); the same bits either way, and
-// the same as FillSectionFrame's frames one at a time. A function of its own, not inlined
-// into the kernel, so the kernel's sweep loops compile the same whatever the frames' code.
+// vertices and grid ranges, into blocks (FillSectionFrames): W sections per step, 4 with AVX
+// where the CPU has it (every CPU the mujoco wheel runs on), else 2 (SSE2); the same bits
+// either way. Or, where some section's screw axis is normal to its plane (false), into frames
+// by FillSectionFrame one at a time with the same hints, as FillSectionFrames would have them.
+// A function of its own, not inlined into the kernel, so the kernel's sweep loops compile the
+// same whatever the frames' code.
 template <int W>
-[[gnu::always_inline]] inline void BaseFramesBody(const ThreadModel& model, const PoseTerms& pose,
-                                                  SectionFrame* frames) {
+[[gnu::always_inline]] inline bool BaseFramesBody(const ThreadModel& model, const PoseTerms& pose,
+                                                  FrameBlock* blocks, SectionFrame* frames) {
   const int N = model.sections();
   const double dphi = kTwoPi / N;
   const double cos_d = model.cos_phi(N > 1 ? 1 : 0), sin_d = model.sin_phi(N > 1 ? 1 : 0);
-  FillSectionFrames<W>(pose, model.screw_consts(), model.cos_phis(), model.sin_phis(), N, cos_d,
-                       sin_d, dphi, 0.0, model.hole().length, frames);
+  if (FillSectionFrames<W>(pose, model.screw_consts(), model.cos_phis(), model.sin_phis(), N,
+                           cos_d, sin_d, dphi, 0.0, model.hole().length, blocks)) {
+    return true;
+  }
+  PhaseHint hint;
+  for (int j = 0; j < N; ++j) {
+    SectionFrame& f = frames[j];
+    FillSectionFrame(pose, model.cos_phi(j), model.sin_phi(j), j > 0 ? &hint : nullptr, &f);
+    hint.angle = f.psi - dphi;
+    hint.cos = f.u_x * cos_d + f.u_y * sin_d;
+    hint.sin = f.u_y * cos_d - f.u_x * sin_d;
+  }
+  return false;
 }
 
-[[gnu::noinline]] void BaseFrames(const ThreadModel& model, const PoseTerms& pose,
-                                  SectionFrame* frames) {
-  BaseFramesBody<2>(model, pose, frames);
+[[gnu::noinline]] bool BaseFrames(const ThreadModel& model, const PoseTerms& pose,
+                                  FrameBlock* blocks, SectionFrame* frames) {
+  return BaseFramesBody<2>(model, pose, blocks, frames);
 }
 #if SCREWSIM_AVX2_KERNEL
 // (AVX without FMA: each lane computed as SSE2 computes it)
-[[gnu::noinline]] __attribute__((target("avx"))) void BaseFramesAvx(const ThreadModel& model,
+[[gnu::noinline]] __attribute__((target("avx"))) bool BaseFramesAvx(const ThreadModel& model,
                                                                     const PoseTerms& pose,
+                                                                    FrameBlock* blocks,
                                                                     SectionFrame* frames) {
-  BaseFramesBody<4>(model, pose, frames);
+  return BaseFramesBody<4>(model, pose, blocks, frames);
 }
-[[gnu::noinline]] SCREWSIM_TARGET_AVX2 void BaseFramesAvx2(const ThreadModel& model,
+[[gnu::noinline]] SCREWSIM_TARGET_AVX2 bool BaseFramesAvx2(const ThreadModel& model,
                                                            const PoseTerms& pose,
+                                                           FrameBlock* blocks,
                                                            SectionFrame* frames) {
-  BaseFramesBody<4>(model, pose, frames);
+  return BaseFramesBody<4>(model, pose, blocks, frames);
 }
 
 bool CpuHasAvx() {
@@ -737,19 +766,16 @@ std::atomic<int>& FrameLanesChoice() {
 }
 
 template <bool kAvx2>
-[[gnu::always_inline]] inline void KernelBaseFrames(const ThreadModel& model,
-                                                    const PoseTerms& pose, SectionFrame* frames) {
+[[gnu::always_inline]] inline bool KernelBaseFrames(const ThreadModel& model,
+                                                    const PoseTerms& pose, FrameBlock* blocks,
+                                                    SectionFrame* frames) {
 #if SCREWSIM_AVX2_KERNEL
-  if constexpr (kAvx2) {
-    BaseFramesAvx2(model, pose, frames);
-    return;
-  }
+  if constexpr (kAvx2) return BaseFramesAvx2(model, pose, blocks, frames);
   if (FrameLanesChoice().load(std::memory_order_relaxed) == 4) {
-    BaseFramesAvx(model, pose, frames);
-    return;
+    return BaseFramesAvx(model, pose, blocks, frames);
   }
 #endif
-  BaseFrames(model, pose, frames);
+  return BaseFrames(model, pose, blocks, frames);
 }
 
 // CalcThreadWrench's body, compiled once per kernel (kAvx2: for avx2-fma; section.hpp).
@@ -831,17 +857,17 @@ template <bool kAvx2>
   // the spacing), so the CPU overlaps their chains of divisions and square roots.
   const PoseTerms pose(screw, X_hs);
   SectionFrame* frames = data->frames.data();
-  KernelBaseFrames<kAvx2>(model, pose, frames);
+  FrameBlock* blocks = data->frame_blocks.data();
+  const bool in_blocks = KernelBaseFrames<kAvx2>(model, pose, blocks, frames);
+  pc.c = Vector3(pose.R[2][0], pose.R[2][1], pose.R[2][2]);  // every section's c = R^T h_z
   const bool stored_holes = model.stores_hole_sections();
   const ProfileConsts &screw_c = model.screw_consts(), &hole_c = model.hole_consts();
-  // one section: its profiles within [z_lo, z_hi] and the sweep
+  // one section, once its screw profile is written (ns vertices, strict: z strictly
+  // increasing; frame_b: its frame's b): the hole's profile and the sweep
   // stored: the base section's index when the model stores its hole profile, else -1
   // (inlined into both of its loops: a call cost ~40 instructions per section)
-  auto run_section = [&](const SectionFrame& frame, double lam, double z_lo, double z_hi,
-                         int stored) __attribute__((always_inline)) {
-    bool strict = false;
-    const int ns =
-        KernelScrewProfile<kAvx2>(screw_c, frame, z_lo, z_hi, sr, sz, sk, slope, &strict);
+  auto run_section = [&](int ns, bool strict, const Vector3& frame_b, double lam, int stored)
+                         __attribute__((always_inline)) {
     if (ns < 2) return;
     long first = 0;
     int nh;
@@ -880,7 +906,7 @@ template <bool kAvx2>
       const int nh_window = static_cast<int>((b - a) * hole_c.inv_half) + 4;
       if (pc.n + ns + nh_window > data->piece_capacity) flush(&pc);
     }
-    pc.frame = &frame;
+    pc.b = frame_b;
     pc.lam = lam;
     pc.hole_first = first;
     pc.hole_z = h_z;
@@ -910,8 +936,21 @@ template <bool kAvx2>
       *pc.gap_lo = 1;  // none written unless the sweep runs
       *pc.gap_hi = 0;
     }
-    run_section(frames[j], model.hole_phase(j), 0.0, hole.length,
-                stored_holes ? j : -1);
+    bool strict = false;
+    int ns;
+    Vector3 b;
+    if (in_blocks) {
+      const FrameBlock& f = blocks[static_cast<unsigned>(j) / kFrameLanes];
+      const int l = static_cast<int>(static_cast<unsigned>(j) % kFrameLanes);
+      ns = KernelScrewProfile<kAvx2>(screw_c, f, l, 0.0, hole.length, sr, sz, sk, slope,
+                                     &strict);
+      b = Vector3(f.b_x[l], f.b_y[l], f.b_z[l]);
+    } else {
+      ns = KernelScrewProfile<kAvx2>(screw_c, frames[j], 0.0, hole.length, sr, sz, sk, slope,
+                                     &strict);
+      b = frames[j].b;
+    }
+    run_section(ns, strict, b, model.hole_phase(j), stored_holes ? j : -1);
   }
   double volume = 0.0;
   if (!refining) {
@@ -1025,8 +1064,12 @@ template <bool kAvx2>
         // the flagged flanks' z-range, padded by 1.5 pitches (a region spans less)
         const double z_lo = lam + (lo[j] - kLabelOffset - 3) * pc.half;
         const double z_hi = lam + (hi[j] - kLabelOffset + 4) * pc.half;
-        run_section(MakeSectionFrame(pose, std::cos(phi), std::sin(phi)), lam,
-                    std::max(0.0, z_lo), std::min(hole.length, z_hi), -1);
+        const SectionFrame f = MakeSectionFrame(pose, std::cos(phi), std::sin(phi));
+        bool strict = false;
+        const int ns =
+            KernelScrewProfile<kAvx2>(screw_c, f, std::max(0.0, z_lo),
+                                      std::min(hole.length, z_hi), sr, sz, sk, slope, &strict);
+        run_section(ns, strict, f.b, lam, -1);
       }
     }
     flush(&pc);

@@ -76,54 +76,68 @@ SectionFrame MakeSectionFrame(const ThreadGeometry& screw, const Isometry3& X_hs
 
 namespace {
 
-[[gnu::always_inline]] inline int ScrewProfileBody(const ProfileConsts& screw,
-                                                   const SectionFrame& f, double z_min,
-                                                   double z_max, double* rho, double* z,
-                                                   double* drho_dz, double* slope,
-                                                   bool* strict) {
-  if (FrameHasGrid(f, z_min, z_max)) {
-    return FramedScrewProfile(screw, f, rho, z, drho_dz, slope, strict);
-  }
-  const SectionFrame::BaseExtras& x = f.extra;
+// ScrewProfile over the window [z_min, z_max] from the screw phase, the crest and root maps (a
+// SectionFrame::VertexMap or a BlockMap) and ends(tip, &rho, &z), the end vertex at u_ax = 0
+// (tip) or at the length.
+template <class Map, class Ends>
+[[gnu::always_inline]] inline int WindowedScrewProfile(const ProfileConsts& screw, double phase,
+                                                       const Map& crest, const Map& root,
+                                                       const Ends& ends, double z_min,
+                                                       double z_max, double* rho, double* z,
+                                                       double* drho_dz, double* slope,
+                                                       bool* strict) {
   const double h = screw.half, L = screw.length;
-  const double kappa = screw.kappa;
-  const double phase = f.screw_phase;
   GridRange g;
   // Window in the screw's axial coordinate u: the preimage of [z_min, z_max] under both the
   // crest and the root map, padded by half a pitch.
   double u_lo = 0.0, u_hi = L;
   // (the delta^2 terms are far below the padding)
-  if (std::abs(f.crest.z1) > 0.05 && std::abs(f.root.z1) > 0.05) {
-    const double inv = 1.0 / (f.crest.z1 * f.root.z1);
-    const double ic = f.root.z1 * inv, ir = f.crest.z1 * inv;
-    const double c[4] = {(z_min - f.crest.z0) * ic, (z_max - f.crest.z0) * ic,
-                         (z_min - f.root.z0) * ir, (z_max - f.root.z0) * ir};
+  const double z1c = MapZ1(crest), z1r = MapZ1(root);
+  if (std::abs(z1c) > 0.05 && std::abs(z1r) > 0.05) {
+    const double inv = 1.0 / (z1c * z1r);
+    const double ic = z1r * inv, ir = z1c * inv;
+    const double z0c = MapZ0(crest), z0r = MapZ0(root);
+    const double c[4] = {(z_min - z0c) * ic, (z_max - z0c) * ic, (z_min - z0r) * ir,
+                         (z_max - z0r) * ir};
     u_lo = std::max(0.0, std::min(std::min(c[0], c[1]), std::min(c[2], c[3])) - h);
     u_hi = std::min(L, std::max(std::max(c[0], c[1]), std::max(c[2], c[3])) + h);
     if (!(u_lo < u_hi)) return 0;
   }
   if (!MakeGridRange(phase, h, screw.inv_half, u_lo, u_hi, L, &g)) return 0;
-  // the ends off the grid (u_start = 0, u_end = L): worked out with the frame, or here
+  // the ends off the grid (u_start = 0, u_end = L)
   double start_rho = 0.0, start_z = 0.0, end_rho = 0.0, end_z = 0.0;
-  if (!g.start_on_grid) {
-    if (x.has != 0.0) {
-      start_rho = x.tip_rho;
-      start_z = x.tip_z;
-    } else {
-      ScrewVertex(f, kappa, ProfileRadius(screw, g.u_start - phase), g.u_start, &start_rho,
-                  &start_z);
-    }
-  }
-  if (!g.end_on_grid) {
-    if (x.has != 0.0) {
-      end_rho = x.end_rho;
-      end_z = x.end_z;
-    } else {
-      ScrewVertex(f, kappa, ProfileRadius(screw, g.u_end - phase), g.u_end, &end_rho, &end_z);
-    }
-  }
-  return WriteScrewProfile(screw, f, g, start_rho, start_z, end_rho, end_z, rho, z, drho_dz,
-                           slope, strict);
+  if (!g.start_on_grid) ends(true, &start_rho, &start_z);
+  if (!g.end_on_grid) ends(false, &end_rho, &end_z);
+  return WriteScrewProfile(screw, phase, crest, root, g, start_rho, start_z, end_rho, end_z, rho,
+                           z, drho_dz, slope, strict);
+}
+
+[[gnu::always_inline]] inline int ScrewProfileBody(const ProfileConsts& screw,
+                                                   const SectionFrame& f, double z_min,
+                                                   double z_max, double* rho, double* z,
+                                                   double* drho_dz, double* slope,
+                                                   bool* strict) {
+  const double phase = f.screw_phase;
+  auto ends = [&](bool tip, double* r, double* zz) __attribute__((always_inline)) {
+    const double u = tip ? 0.0 : screw.length;
+    ScrewVertex(f, screw.kappa, ProfileRadius(screw, u - phase), u, r, zz);
+  };
+  return WindowedScrewProfile(screw, phase, f.crest, f.root, ends, z_min, z_max, rho, z,
+                              drho_dz, slope, strict);
+}
+
+[[gnu::always_inline]] inline int BlockProfileBody(const ProfileConsts& screw,
+                                                   const FrameBlock& f, int l, double z_min,
+                                                   double z_max, double* rho, double* z,
+                                                   double* drho_dz, double* slope,
+                                                   bool* strict) {
+  auto ends = [&](bool tip, double* r, double* zz) __attribute__((always_inline)) {
+    *r = tip ? f.tip_rho[l] : f.end_rho[l];
+    *zz = tip ? f.tip_z[l] : f.end_z[l];
+  };
+  return WindowedScrewProfile(screw, f.screw_phase[l], BlockMap{&f.crest, l},
+                              BlockMap{&f.root, l}, ends, z_min, z_max, rho, z, drho_dz, slope,
+                              strict);
 }
 
 }  // namespace
@@ -139,11 +153,22 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
                           strict);
 }
 
+int ScrewProfile(const ProfileConsts& screw, const FrameBlock& f, int l, double z_min,
+                 double z_max, double* rho, double* z, double* drho_dz, double* slope,
+                 bool* strict) {
+  return BlockProfileBody(screw, f, l, z_min, z_max, rho, z, drho_dz, slope, strict);
+}
+
 #if SCREWSIM_AVX2_KERNEL
 SCREWSIM_TARGET_AVX2 int ScrewProfileAvx2(const ProfileConsts& screw, const SectionFrame& f,
                                       double z_min, double z_max, double* rho, double* z,
                                       double* drho_dz, double* slope, bool* strict) {
   return ScrewProfileBody(screw, f, z_min, z_max, rho, z, drho_dz, slope, strict);
+}
+SCREWSIM_TARGET_AVX2 int ScrewProfileAvx2(const ProfileConsts& screw, const FrameBlock& f, int l,
+                                      double z_min, double z_max, double* rho, double* z,
+                                      double* drho_dz, double* slope, bool* strict) {
+  return BlockProfileBody(screw, f, l, z_min, z_max, rho, z, drho_dz, slope, strict);
 }
 #endif
 

@@ -124,7 +124,10 @@ class ThreadModel {
 // construction, so CalcThreadWrench never allocates.
 struct ThreadData {
   explicit ThreadData(const ThreadModel& model);
-  std::vector<SectionFrame> frames;  // the base sections' frames
+  // the base sections' frames: in blocks, or (a screw axis normal to some section's plane)
+  // one by one
+  std::vector<FrameBlock> frame_blocks;
+  std::vector<SectionFrame> frames;
   // section profiles: vertices, segment slopes drho/dz, screw flank slopes dr/du
   std::vector<double> screw_rho, screw_z, screw_k, screw_slope, hole_rho, hole_z, hole_k;
   // a batch of force elements (regions): area x centroid offset in {s}, area, k * volume,

@@ -76,16 +76,6 @@ struct SectionFrame {
     }
   };
   VertexMap crest, root;
-  // What FillSectionFrames also works out for ScrewProfile (FillSectionFrame does not: has
-  // 0), all as doubles, flags 1 or 0: the screw's end vertices (u_ax = 0 and u_ax = length,
-  // at the profile's radius there), and, where grid is 1, the profile's window and grid range
-  // for the axial window [z_min, z_max] of {h} (grid_empty: nothing reaches the window).
-  struct BaseExtras {
-    double has = 0, tip_rho = 0, tip_z = 0, end_rho = 0, end_z = 0, grid = 0, grid_empty = 0,
-           z_min = 0, z_max = 0, m_first = 0, m_last = 0, m_end = 0, start_on_grid = 0,
-           end_on_grid = 0, u_start = 0, u_end = 0;
-  };
-  BaseExtras extra;
   // {s}-coordinates of a point of P_phi:  q_s = rho b + z c - R^T t  (b = R^T e_rho,
   // c = R^T h_z).
   Vector3 b = Vector3::UnitX(), c = Vector3::UnitZ();
@@ -258,7 +248,6 @@ template <class T>
   f.c_up = cx * upx + cy * upy;
   f.crest = MakeVertexMap(f, p.kappa, p.major_radius);
   f.root = MakeVertexMap(f, p.kappa, p.minor_radius);
-  f.extra.has = 0.0;
 }
 
 // The same, returned.
@@ -285,23 +274,31 @@ struct ProfileConsts {
         minor_radius(g.minor_radius) {}
 };
 
-// The frames of the sections j = 0 .. n-1 at (cos_phi[j], sin_phi[j]), each section's phase
-// hint taken from the one before it (the spacing's cosine and sine: cos_d, sin_d; dphi),
-// written over out[0 .. n-1] with their BaseExtras for the axial window [z_min, z_max]:
-// FillSectionFrame's frames, and ScrewProfile's end vertices and grid range, bit for bit,
-// W sections per step. Every operation is done in the same order on W lanes as on a scalar
-// (IEEE arithmetic is the same on a lane; nothing is contracted where the target has no FMA);
-// only the angle psi, a chain from section to section, is taken section by section. When a
-// section's screw axis is normal to its plane (FillSectionFrame's fall-back), all frames are
-// made by FillSectionFrame instead.
-// cos_phi, sin_phi and out must hold n rounded up to a multiple of W entries (kFrameLanes):
-// the lanes past n - 1 are worked out and written like the others, and mean nothing.
+// Sections per FrameBlock (below): the most lanes FillSectionFrames works on at once.
 constexpr int kFrameLanes = 4;
 
 template <int W>
 struct FrameLanes {
   typedef double type __attribute__((vector_size(8 * W)));
 };
+
+// The square roots of W lanes, two at a time with SSE2's sqrtpd (IEEE, as sqrt is on each
+// lane alone; per lane, std::sqrt would also check each root for errno), or lane by lane off
+// x86-64.
+template <int W>
+[[gnu::always_inline]] inline void LaneSqrt(const typename FrameLanes<W>::type& x,
+                                            typename FrameLanes<W>::type* out) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  typedef double V2 __attribute__((vector_size(16)));
+  for (int l = 0; l < W; l += 2) {
+    const V2 r = __builtin_ia32_sqrtpd(V2{x[l], x[l + 1]});
+    (*out)[l] = r[0];
+    (*out)[l + 1] = r[1];
+  }
+#else
+  for (int l = 0; l < W; ++l) (*out)[l] = __builtin_sqrt(x[l]);
+#endif
+}
 
 // The truncation to a whole number that ScrewProfile's floors and ceilings start from
 // (static_cast<long>), on all lanes at once: through 32-bit integers (cvttpd2dq and back, one
@@ -316,22 +313,64 @@ template <int W>
   *t = __builtin_convertvector(__builtin_convertvector(q, I), typename FrameLanes<W>::type);
 }
 
+// The base sections' frames, kFrameLanes sections to a block, field by field (lane l of every
+// array is section 4 b + l of block b): all that a base section's screw profile and elements
+// read, which FillSectionFrames writes with one vector store per field of W lanes (stored
+// frame by frame as SectionFrames, the scattered lanes cost ~0.1 us of a 2-thread wrench on
+// an AMD EPYC). The rest of a SectionFrame (u, psi and the terms of a screw vertex) is left
+// out: a base section reads it nowhere, not even where its grid range is left to ScrewProfile
+// (grid 0), for its end vertices are here.
+struct FrameBlock {
+  static constexpr int L = kFrameLanes;
+  // a crest or root VertexMap
+  struct Map {
+    double d0[L], d1[L], rho0[L], rho1[L], rho2[L], z0[L], z1[L], z2[L];
+  };
+  double screw_phase[L];
+  Map crest, root;
+  // ScrewProfile's end vertices (u_ax = 0 and u_ax = length, at the profile's radius there)
+  // and, where grid is 1, its grid range for the axial window [z_min, z_max] that
+  // FillSectionFrames was given (grid_empty: nothing reaches it); flags 1 or 0
+  double tip_rho[L], tip_z[L], end_rho[L], end_z[L], grid[L], grid_empty[L], m_first[L],
+      m_last[L], m_end[L], start_on_grid[L], end_on_grid[L], u_start[L], u_end[L];
+  double b_x[L], b_y[L], b_z[L];  // b = R^T e_rho (c = R^T h_z is every section's)
+};
+
+// The crest or root map of lane l of a FrameBlock, applied as SectionFrame::VertexMap::Apply.
+struct BlockMap {
+  const FrameBlock::Map* m;
+  int l;
+  void Apply(double u, double* rho, double* z) const {
+    const double d = m->d0[l] + m->d1[l] * u, d2 = d * d;
+    *rho = m->rho0[l] + m->rho1[l] * u + m->rho2[l] * d2;
+    *z = m->z0[l] + m->z1[l] * u + m->z2[l] * d2;
+  }
+};
+inline double MapZ0(const SectionFrame::VertexMap& m) { return m.z0; }
+inline double MapZ0(const BlockMap& m) { return m.m->z0[m.l]; }
+inline double MapZ1(const SectionFrame::VertexMap& m) { return m.z1; }
+inline double MapZ1(const BlockMap& m) { return m.m->z1[m.l]; }
+
+// The base frames of the sections j = 0 .. n-1 at (cos_phi[j], sin_phi[j]), each section's
+// phase hint taken from the one before it (the spacing's cosine and sine: cos_d, sin_d; dphi),
+// written over the blocks out[0 .. (n - 1) / kFrameLanes] with the end vertices and grid
+// ranges for the axial window [z_min, z_max]: what FillSectionFrame and ScrewProfile work out,
+// bit for bit, W sections per step. Every operation is done in the same order on W lanes as on
+// a scalar (IEEE arithmetic is the same on a lane; nothing is contracted where the target has
+// no FMA); only the angle psi, a chain from section to section, is taken section by section.
+// False, with the blocks half written, when some section's screw axis is normal to its plane
+// (FillSectionFrame's fall-back): then the caller makes every frame with FillSectionFrame.
+// cos_phi and sin_phi must hold n rounded up to a multiple of W entries (kFrameLanes): the
+// lanes past n - 1 are worked out and written like the others, and mean nothing.
 template <int W>
-[[gnu::always_inline]] inline void FillSectionFrames(const PoseTerms& p, const ProfileConsts& g,
+[[gnu::always_inline]] inline bool FillSectionFrames(const PoseTerms& p, const ProfileConsts& g,
                                                      const double* cos_phi,
                                                      const double* sin_phi, int n, double cos_d,
                                                      double sin_d, double dphi, double z_min,
-                                                     double z_max, SectionFrame* out) {
+                                                     double z_max, FrameBlock* out) {
   static_assert(W <= kFrameLanes && kFrameLanes % W == 0, "lanes");
   typedef typename FrameLanes<W>::type V;
   constexpr int C = 4 * W;  // sections per chunk
-  // lane l of v into the same field of the group's frame l (first: the field in its first)
-  auto put = [](double* first, const V& v) __attribute__((always_inline)) {
-    char* at = reinterpret_cast<char*>(first);
-    for (int l = 0; l < W; ++l) {
-      *reinterpret_cast<double*>(at + l * sizeof(SectionFrame)) = v[l];
-    }
-  };
   const double R00 = p.R[0][0], R01 = p.R[0][1], R02 = p.R[0][2];
   const double R10 = p.R[1][0], R11 = p.R[1][1], R12 = p.R[1][2];
   const double cx = p.R[2][0], cy = p.R[2][1], cz = p.R[2][2];
@@ -349,25 +388,30 @@ template <int W>
   for (int j0 = 0; j0 < n; j0 += C) {
     const int m = n - j0 < C ? n - j0 : C;  // sections in this chunk
     const int groups = (m + W - 1) / W;
-    bool odd = false;
+    // lanes whose screw axis is normal to their plane (all bits set), of every group
+    decltype(zero < zero) odd = {};
     for (int q = 0; q < groups; ++q) {
       const int j = j0 + q * W;
-      SectionFrame& f0 = out[j];
+      FrameBlock& fb = out[static_cast<unsigned>(j) / kFrameLanes];
+      const int l0 = static_cast<int>(static_cast<unsigned>(j) % kFrameLanes);
+      // the group's lanes into one field of its block
+      auto put = [l0](double* field, const V& v)
+                     __attribute__((always_inline)) { __builtin_memcpy(field + l0, &v, sizeof(V)); };
       V co, si;
       __builtin_memcpy(&co, cos_phi + j, sizeof(V));
       __builtin_memcpy(&si, sin_phi + j, sizeof(V));
       const V bx = co * R00 + si * R10, by = co * R01 + si * R11, bz = co * R02 + si * R12;
-      put(&f0.b.x(), bx);
-      put(&f0.b.y(), by);
-      put(&f0.b.z(), bz);
+      put(fb.b_x, bx);
+      put(fb.b_y, by);
+      put(fb.b_z, bz);
       const V ms = -si;
       const V ax = ms * R00 + co * R10, ay = ms * R01 + co * R11, az = ms * R02 + co * R12;
       V ux = ay, uy = -ax;
       const V sq = ux * ux + uy * uy;
       V nrm;
-      for (int l = 0; l < W; ++l) nrm[l] = __builtin_sqrt(sq[l]);
+      LaneSqrt<W>(sq, &nrm);
       const auto tiny = nrm < 1e-12;
-      for (int l = 0; l < W; ++l) odd |= tiny[l] != 0;
+      odd |= tiny;
       const V inv_nrm = 1.0 / nrm;
       ux *= inv_nrm;
       uy *= inv_nrm;
@@ -376,61 +420,36 @@ template <int W>
       uy = flip ? -uy : uy;
       ux_s[q] = ux;
       uy_s[q] = uy;
-      put(&f0.u_x, ux);
-      put(&f0.u_y, uy);
       const V upx = -uy, upy = ux;
       const V m_t = ms * p.tx + co * p.ty, e_t = co * p.tx + si * p.ty;
       const V a_up = ax * upx + ay * upy;
       const V b_u = bx * ux + by * uy, b_up = bx * upx + by * upy;
       const V c_u = cx * ux + cy * uy, c_up = cx * upx + cy * upy;
-      put(&f0.m_t, m_t);
-      put(&f0.e_t, e_t);
-      put(&f0.a_z, az);
-      put(&f0.a_up, a_up);
-      put(&f0.b_u, b_u);
-      put(&f0.b_z, bz);
-      put(&f0.b_up, b_up);
-      put(&f0.c_u, c_u);
-      put(&f0.c_up, c_up);
-      for (int l = 0; l < W; ++l) {
-        SectionFrame& f = out[j + l];
-        f.c = Vector3(cx, cy, cz);
-        f.t_z = p.tz;
-        f.c_z = cz;
-      }
       // MakeVertexMap for the crest (r = rc) and the root (r = rr)
       const VertexTerms<V> terms{m_t, az, a_up, e_t, b_u, bz, b_up, zero + p.tz, c_u, zero + cz,
                                  c_up};
       terms_s[q] = terms;
-      auto vertex_map = [&](double r, SectionFrame::VertexMap* m0, V* z0, V* z1)
+      auto vertex_map = [&](double r, FrameBlock::Map* m0, V* z0, V* z1)
                             __attribute__((always_inline)) {
         VertexMapTerms<V> v;
         VertexMapOf(terms, k, r, &v);
-        put(&m0->d0, v.d0);
-        put(&m0->d1, v.d1);
-        put(&m0->rho0, v.rho0);
-        put(&m0->rho1, v.rho1);
-        put(&m0->rho2, v.rho2);
-        put(&m0->z0, v.z0);
-        put(&m0->z1, v.z1);
-        put(&m0->z2, v.z2);
+        put(m0->d0, v.d0);
+        put(m0->d1, v.d1);
+        put(m0->rho0, v.rho0);
+        put(m0->rho1, v.rho1);
+        put(m0->rho2, v.rho2);
+        put(m0->z0, v.z0);
+        put(m0->z1, v.z1);
+        put(m0->z2, v.z2);
         *z0 = v.z0;
         *z1 = v.z1;
       };
-      vertex_map(rc, &f0.crest, &z0c_s[q], &z1c_s[q]);
-      vertex_map(rr, &f0.root, &z0r_s[q], &z1r_s[q]);
+      vertex_map(rc, &fb.crest, &z0c_s[q], &z1c_s[q]);
+      vertex_map(rr, &fb.root, &z0r_s[q], &z1r_s[q]);
     }
-    if (odd) {  // FillSectionFrame's fall-back somewhere: all of them as it does them
-      PhaseHint hint;
-      for (int j = 0; j < n; ++j) {
-        SectionFrame& f = out[j];
-        FillSectionFrame(p, cos_phi[j], sin_phi[j], j > 0 ? &hint : nullptr, &f);
-        hint.angle = f.psi - dphi;
-        hint.cos = f.u_x * cos_d + f.u_y * sin_d;
-        hint.sin = f.u_y * cos_d - f.u_x * sin_d;
-      }
-      return;
-    }
+    bool any_odd = false;
+    for (int l = 0; l < W; ++l) any_odd |= odd[l] != 0;
+    if (any_odd) return false;  // FillSectionFrame's fall-back somewhere: the caller's turn
     // each section's hint from the one before it: the previous lane's u
     for (int q = 0; q < groups; ++q) {
       const V ux = ux_s[q], uy = uy_s[q];
@@ -459,9 +478,7 @@ template <int W>
         } else {
           psi = std::atan2(uy_s[i / W][i % W], ux_s[i / W][i % W]);
         }
-        out[j].psi = psi;
         const double phase = ScrewPhase(p.kappa, p.pitch, psi);
-        out[j].screw_phase = phase;
         phase_a[i] = phase;
         prev_psi = psi;
       }
@@ -471,8 +488,12 @@ template <int W>
     }
     for (int q = 0; q < groups; ++q) {
       const int j = j0 + q * W;
-      SectionFrame::BaseExtras& e0 = out[j].extra;
+      FrameBlock& fb = out[static_cast<unsigned>(j) / kFrameLanes];
+      const int l0 = static_cast<int>(static_cast<unsigned>(j) % kFrameLanes);
+      auto put = [l0](double* field, const V& v)
+                     __attribute__((always_inline)) { __builtin_memcpy(field + l0, &v, sizeof(V)); };
       const V phase = phase_s[q];
+      put(fb.screw_phase, phase);
       // the end vertices: ScrewVertex at u_ax = 0 and at the length, ProfileRadius's radius
       for (int e = 0; e < 2; ++e) {
         const V u_ax = zero + (e == 0 ? 0.0 : L);
@@ -485,8 +506,8 @@ template <int W>
         const V r = g.major_radius - slope_pitch * (t1 < t ? t1 : t);
         V vr, vz;
         ScrewVertexOf(terms_s[q], k, r, u_ax, &vr, &vz);
-        put(e == 0 ? &e0.tip_rho : &e0.end_rho, vr);
-        put(e == 0 ? &e0.tip_z : &e0.end_z, vz);
+        put(e == 0 ? fb.tip_rho : fb.end_rho, vr);
+        put(e == 0 ? fb.tip_z : fb.end_z, vz);
       }
       // ScrewProfile's window (the preimage of [z_min, z_max] under the crest and the root
       // map, padded by half a pitch) and MakeGridRange over it; where MakeGridRange's loops
@@ -530,20 +551,18 @@ template <int W>
       // usable: an empty window; else no second step at the start, and, unless the grid is
       // empty, none at the end
       const auto usable = empty_win | (!more_lo & (empty | !more_hi));
-      put(&e0.has, one);
-      put(&e0.grid, usable ? one : zero);
-      put(&e0.grid_empty, empty ? one : zero);
-      put(&e0.z_min, zero + z_min);
-      put(&e0.z_max, zero + z_max);
-      put(&e0.m_first, m0);
-      put(&e0.m_last, last);
-      put(&e0.m_end, th);
-      put(&e0.start_on_grid, sog ? one : zero);
-      put(&e0.end_on_grid, eog ? one : zero);
-      put(&e0.u_start, u_start);
-      put(&e0.u_end, u_end);
+      put(fb.grid, usable ? one : zero);
+      put(fb.grid_empty, empty ? one : zero);
+      put(fb.m_first, m0);
+      put(fb.m_last, last);
+      put(fb.m_end, th);
+      put(fb.start_on_grid, sog ? one : zero);
+      put(fb.end_on_grid, eog ? one : zero);
+      put(fb.u_start, u_start);
+      put(fb.u_end, u_end);
     }
   }
+  return true;
 }
 
 // ScrewVertexOf for one section's frame.
@@ -589,23 +608,24 @@ void SortProfile(const double* rho, double* z, double* drho_dz, int n);
 }
 
 // ScrewProfile's vertices once its grid range g is known, in u order written from the front
-// (kBack false) or the back: the grid vertices from the crest and root maps, the ends off the
-// grid given ((start_rho, start_z) at u_start, (end_rho, end_z) at u_end), and the flank
-// slopes dr/du; then FinishProfile. Returns the vertex count.
-template <bool kBack>
-[[gnu::always_inline]] inline int WriteScrewVertices(const SectionFrame& f, const GridRange& g,
+// (kBack false) or the back: the grid vertices from the crest and root maps (a
+// SectionFrame::VertexMap or a BlockMap) at the screw phase, the ends off the grid given
+// ((start_rho, start_z) at u_start, (end_rho, end_z) at u_end), and the flank slopes dr/du;
+// then FinishProfile. Returns the vertex count.
+template <bool kBack, class Map>
+[[gnu::always_inline]] inline int WriteScrewVertices(double phase, const Map& crest,
+                                                     const Map& root, const GridRange& g,
                                                      double h, double s, double start_rho,
                                                      double start_z, double end_rho,
                                                      double end_z, double* rho, double* z,
                                                      double* drho_dz, double* slope,
                                                      bool* strict) {
   const int n = g.count();
-  const double phase = f.screw_phase;
   constexpr int step = kBack ? -1 : 1;
   int k = kBack ? n - 1 : 0;   // vertex index of the next vertex in u order
   int sk = kBack ? n - 2 : 0;  // segment index of the next segment in u order
   if (g.start_on_grid) {
-    (g.m_first % 2 == 0 ? f.crest : f.root).Apply(g.u_start, &rho[k], &z[k]);
+    (g.m_first % 2 == 0 ? crest : root).Apply(g.u_start, &rho[k], &z[k]);
   } else {
     rho[k] = start_rho;
     z[k] = start_z;
@@ -614,13 +634,13 @@ template <bool kBack>
   k += step;
   sk += step;
   for (long m = g.m_first + 1; m <= g.m_last; ++m) {
-    (m % 2 == 0 ? f.crest : f.root).Apply(phase + m * h, &rho[k], &z[k]);
+    (m % 2 == 0 ? crest : root).Apply(phase + m * h, &rho[k], &z[k]);
     slope[sk] = IntervalSlope(m, s);
     k += step;
     sk += step;
   }
   if (g.end_on_grid) {
-    (g.m_end % 2 == 0 ? f.crest : f.root).Apply(g.u_end, &rho[k], &z[k]);
+    (g.m_end % 2 == 0 ? crest : root).Apply(g.u_end, &rho[k], &z[k]);
   } else {
     rho[k] = end_rho;
     z[k] = end_z;
@@ -632,44 +652,40 @@ template <bool kBack>
 
 // The same, in z order: from the back in every sane pose (the screw's axis points out of the
 // hole, s_z ~ -h_z, so z falls with u).
-[[gnu::always_inline]] inline int WriteScrewProfile(const ProfileConsts& screw,
-                                                    const SectionFrame& f, const GridRange& g,
-                                                    double start_rho, double start_z,
-                                                    double end_rho, double end_z, double* rho,
+template <class Map>
+[[gnu::always_inline]] inline int WriteScrewProfile(const ProfileConsts& screw, double phase,
+                                                    const Map& crest, const Map& root,
+                                                    const GridRange& g, double start_rho,
+                                                    double start_z, double end_rho,
+                                                    double end_z, double* rho, double* z,
+                                                    double* drho_dz, double* slope,
+                                                    bool* strict) {
+  if (MapZ1(crest) < 0.0) {
+    return WriteScrewVertices<true>(phase, crest, root, g, screw.half, screw.slope, start_rho,
+                                    start_z, end_rho, end_z, rho, z, drho_dz, slope, strict);
+  }
+  return WriteScrewVertices<false>(phase, crest, root, g, screw.half, screw.slope, start_rho,
+                                   start_z, end_rho, end_z, rho, z, drho_dz, slope, strict);
+}
+
+// ScrewProfile for lane l of a FrameBlock, whose grid range is there (grid 1), inline: for the
+// axial window FillSectionFrames was given.
+[[gnu::always_inline]] inline int BlockScrewProfile(const ProfileConsts& screw,
+                                                    const FrameBlock& f, int l, double* rho,
                                                     double* z, double* drho_dz, double* slope,
                                                     bool* strict) {
-  if (f.crest.z1 < 0.0) {
-    return WriteScrewVertices<true>(f, g, screw.half, screw.slope, start_rho, start_z, end_rho,
-                                    end_z, rho, z, drho_dz, slope, strict);
-  }
-  return WriteScrewVertices<false>(f, g, screw.half, screw.slope, start_rho, start_z, end_rho,
-                                   end_z, rho, z, drho_dz, slope, strict);
-}
-
-// Whether FillSectionFrames worked out the frame's grid range for the axial window
-// [z_min, z_max] (it leaves a few to ScrewProfile, extra.grid 0; FillSectionFrame none).
-inline bool FrameHasGrid(const SectionFrame& f, double z_min, double z_max) {
-  const SectionFrame::BaseExtras& x = f.extra;
-  return x.has != 0.0 && x.grid != 0.0 && z_min == x.z_min && z_max == x.z_max;
-}
-
-// ScrewProfile for a frame with its grid range (FrameHasGrid), inline.
-[[gnu::always_inline]] inline int FramedScrewProfile(const ProfileConsts& screw,
-                                                     const SectionFrame& f, double* rho,
-                                                     double* z, double* drho_dz, double* slope,
-                                                     bool* strict) {
-  const SectionFrame::BaseExtras& x = f.extra;
-  if (x.grid_empty != 0.0) return 0;
+  if (f.grid_empty[l] != 0.0) return 0;
   GridRange g;
-  g.m_first = static_cast<long>(x.m_first);
-  g.m_last = static_cast<long>(x.m_last);
-  g.m_end = static_cast<long>(x.m_end);
-  g.start_on_grid = x.start_on_grid != 0.0;
-  g.end_on_grid = x.end_on_grid != 0.0;
-  g.u_start = x.u_start;
-  g.u_end = x.u_end;
-  return WriteScrewProfile(screw, f, g, x.tip_rho, x.tip_z, x.end_rho, x.end_z, rho, z, drho_dz,
-                           slope, strict);
+  g.m_first = static_cast<long>(f.m_first[l]);
+  g.m_last = static_cast<long>(f.m_last[l]);
+  g.m_end = static_cast<long>(f.m_end[l]);
+  g.start_on_grid = f.start_on_grid[l] != 0.0;
+  g.end_on_grid = f.end_on_grid[l] != 0.0;
+  g.u_start = f.u_start[l];
+  g.u_end = f.u_end[l];
+  return WriteScrewProfile(screw, f.screw_phase[l], BlockMap{&f.crest, l},
+                           BlockMap{&f.root, l}, g, f.tip_rho[l], f.tip_z[l], f.end_rho[l],
+                           f.end_z[l], rho, z, drho_dz, slope, strict);
 }
 
 // Writes the screw's section polyline with z ascending: vertices rho[i], z[i]; per segment i
@@ -685,9 +701,16 @@ int ScrewProfile(const ThreadGeometry& screw, const SectionFrame& f, double z_mi
 // The same from the screw's ProfileConsts (the wrench's sections).
 int ScrewProfile(const ProfileConsts& screw, const SectionFrame& f, double z_min, double z_max,
                  double* rho, double* z, double* drho_dz, double* slope, bool* strict = nullptr);
+// The same for lane l of a FrameBlock (where its grid is 0: BlockScrewProfile otherwise).
+int ScrewProfile(const ProfileConsts& screw, const FrameBlock& f, int l, double z_min,
+                 double z_max, double* rho, double* z, double* drho_dz, double* slope,
+                 bool* strict = nullptr);
 #if SCREWSIM_AVX2_KERNEL
-// The same, compiled for avx2-fma (call only where the CPU has it: ThreadKernel()).
+// The same two, compiled for avx2-fma (call only where the CPU has it: ThreadKernel()).
 int ScrewProfileAvx2(const ProfileConsts& screw, const SectionFrame& f, double z_min,
+                     double z_max, double* rho, double* z, double* drho_dz, double* slope,
+                     bool* strict = nullptr);
+int ScrewProfileAvx2(const ProfileConsts& screw, const FrameBlock& f, int l, double z_min,
                      double z_max, double* rho, double* z, double* drho_dz, double* slope,
                      bool* strict = nullptr);
 #endif
