@@ -173,6 +173,7 @@ struct RefineFlags {
   const int* count;  // per label: the sections with contact
   unsigned char* flag;
   int *lo, *hi;
+  bool any = false;  // some flank flagged
 
   size_t row(int j) const { return static_cast<size_t>(j) * M; }
   // the largest penetration of label m in section j, -inf where the flank is not in it
@@ -206,6 +207,7 @@ struct RefineFlags {
     unsigned char* f = flag + row(jj);
     for (int x = std::max(mm - 1, 0); x <= std::min(mm + 1, M - 1); ++x) {
       f[x] = 1;
+      any = true;
       lo[jj] = std::min(lo[jj], x);
       hi[jj] = std::max(hi[jj], x);
     }
@@ -261,24 +263,32 @@ struct RefineFlags {
   void Runs() {
     const int a = std::max(0, m_lo - 2), b = std::min(M - 1, m_hi + 2);
     if (b < a) return;
-    // a change inside the turn needs a label in contact in some sections but not all
+    // (the order of the runs does not matter: each only sets flags and widens ranges)
+    if (W == 1) {
+      for (int m = a; m <= b; ++m) {
+        const uint64_t c = contact[m];
+        // a change inside the turn needs a label in contact in some sections but not all;
+        // the changes j -> j + 1 (j < N - 1) are the set bits of c ^ (c >> 1)
+        if (count[m] != 0 && count[m] != N) {
+          uint64_t d = (c ^ (c >> 1)) & ((uint64_t{1} << (N - 1)) - 1);
+          for (; d != 0; d &= d - 1) {
+            const int j = __builtin_ctzll(d);
+            Run(j, m, ((c >> (j + 1)) & 1) != 0);
+          }
+        }
+        // and across the wrap, label m at section N - 1 against label m + 2 at section 0
+        const bool next = m + 2 < M && (contact[m + 2] & 1) != 0;
+        if (((c >> (N - 1)) & 1) != static_cast<uint64_t>(next)) Run(N - 1, m, next);
+      }
+      return;
+    }
     for (int m = a; m <= b; ++m) {
       if (count[m] == 0 || count[m] == N) continue;
-      if (W == 1) {  // the changes j -> j + 1 (j < N - 1) are the set bits of c ^ (c >> 1)
-        const uint64_t c = contact[m];
-        uint64_t d = (c ^ (c >> 1)) & ((uint64_t{1} << (N - 1)) - 1);
-        for (; d != 0; d &= d - 1) {
-          const int j = __builtin_ctzll(d);
-          Run(j, m, ((c >> (j + 1)) & 1) != 0);
-        }
-      } else {
-        for (int j = 0; j + 1 < N; ++j) {
-          const bool next = contact_at(j + 1, m);
-          if (contact_at(j, m) != next) Run(j, m, next);
-        }
+      for (int j = 0; j + 1 < N; ++j) {
+        const bool next = contact_at(j + 1, m);
+        if (contact_at(j, m) != next) Run(j, m, next);
       }
     }
-    // and across the wrap, label m at section N - 1 against label m + 2 at section 0
     for (int m = a; m <= b; ++m) {
       const bool next = contact_at(0, m + 2);
       if (contact_at(N - 1, m) != next) Run(N - 1, m, next);
@@ -1006,8 +1016,7 @@ template <bool kAvx2>
       rf.Runs();
       // worth it only where the flagged flanks carry a good part of the load (none flagged:
       // only where there is no load at all, for the gaps' flags below)
-      bool any = false;
-      for (int j = 0; j < N; ++j) any |= hi[j] >= lo[j];
+      const bool any = rf.any;
       double flagged = 0.0;
       if (any) {
         for (int i = 0; i < nb; ++i) {
@@ -1017,12 +1026,8 @@ template <bool kAvx2>
         }
       }
       refine_any = !(flagged < kRefineShare * total);
-      if (refine_any) {
-        rf.Gaps();
-      } else if (any) {
-        std::fill(data->flag.begin(), data->flag.end(), 0);
-        std::fill(hi, hi + N, -1);
-      }
+      if (refine_any) rf.Gaps();
+      // (else the flags go unread)
     }
     if (refine_any) {
       for (int i = 0; i < nb; ++i) {
@@ -1053,7 +1058,7 @@ template <bool kAvx2>
     pc.volume = 0.0;
     pc.weight = dphi / K;
     use_batch(&pc);
-    for (int j = 0; j < N; ++j) {
+    for (int j = 0; j < N && refine_any; ++j) {
       const unsigned char* row = flag + static_cast<size_t>(j) * M;
       if (hi[j] < lo[j]) continue;
       ++out->refined_intervals;
