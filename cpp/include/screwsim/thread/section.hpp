@@ -586,32 +586,18 @@ struct GridRange {
 // Slope dr/du on grid interval m (from vertex m to m + 1): crests at even m.
 inline double IntervalSlope(long m, double s) { return (m % 2 == 0) ? -s : s; }
 
-// Makes z non-decreasing and works the segment slopes drho/dz out again (FinishProfile's
-// rare case).
+// Makes z non-decreasing and works the segment slopes drho/dz out again: where a screw
+// profile's z is not (only past ~30 deg of tilt), a rare case.
 void SortProfile(const double* rho, double* z, double* drho_dz, int n);
-
-// Works out the segment slopes drho/dz of a profile's n vertices (0 for zero-length
-// segments), first making z non-decreasing where it is not (only past ~30 deg of tilt).
-// Returns whether z is strictly increasing.
-[[gnu::always_inline]] inline bool FinishProfile(const double* rho, double* z, double* drho_dz,
-                                                 int n) {
-  bool sorted = true, strict = true;
-  for (int i = 0; i + 1 < n; ++i) {
-    const double dz = z[i + 1] - z[i];
-    sorted &= dz >= 0.0;
-    strict &= dz > 0.0;
-    drho_dz[i] = dz > 0.0 ? (rho[i + 1] - rho[i]) / dz : 0.0;
-  }
-  if (!sorted) SortProfile(rho, z, drho_dz, n);
-  drho_dz[n - 1] = 0.0;
-  return strict;
-}
 
 // ScrewProfile's vertices once its grid range g is known, in u order written from the front
 // (kBack false) or the back: the grid vertices from the crest and root maps (a
 // SectionFrame::VertexMap or a BlockMap) at the screw phase, the ends off the grid given
 // ((start_rho, start_z) at u_start, (end_rho, end_z) at u_end), and the flank slopes dr/du;
-// then FinishProfile. Returns the vertex count.
+// with each vertex after the first, the slope drho/dz (0 for a zero-length segment) of the
+// segment to the one before it (in the same loop: a second pass over the vertices cost ~3 ns
+// per section, most of it fixed); then, where z is not non-decreasing, SortProfile. Sets
+// *strict (optional) to whether z is strictly increasing. Returns the vertex count.
 template <bool kBack, class Map>
 [[gnu::always_inline]] inline int WriteScrewVertices(double phase, const Map& crest,
                                                      const Map& root, const GridRange& g,
@@ -624,28 +610,48 @@ template <bool kBack, class Map>
   constexpr int step = kBack ? -1 : 1;
   int k = kBack ? n - 1 : 0;   // vertex index of the next vertex in u order
   int sk = kBack ? n - 2 : 0;  // segment index of the next segment in u order
+  bool sorted = true, is_strict = true;
+  double pr = 0.0, pz = 0.0;  // the vertex written last
+  // vertex k at (r, zz), and after the first, its segment to the last one: segment k (kBack:
+  // the new vertex is its lower end) or k - 1
+  auto put = [&](double r, double zz, bool first) __attribute__((always_inline)) {
+    rho[k] = r;
+    z[k] = zz;
+    if (!first) {
+      const double dz = kBack ? pz - zz : zz - pz;
+      sorted &= dz >= 0.0;
+      is_strict &= dz > 0.0;
+      drho_dz[kBack ? k : k - 1] = dz > 0.0 ? (kBack ? pr - r : r - pr) / dz : 0.0;
+    }
+    pr = r;
+    pz = zz;
+    k += step;
+  };
+  double r, zz;
   if (g.start_on_grid) {
-    (g.m_first % 2 == 0 ? crest : root).Apply(g.u_start, &rho[k], &z[k]);
+    (g.m_first % 2 == 0 ? crest : root).Apply(g.u_start, &r, &zz);
   } else {
-    rho[k] = start_rho;
-    z[k] = start_z;
+    r = start_rho;
+    zz = start_z;
   }
+  put(r, zz, true);
   slope[sk] = IntervalSlope(g.m_first, s);
-  k += step;
   sk += step;
   for (long m = g.m_first + 1; m <= g.m_last; ++m) {
-    (m % 2 == 0 ? crest : root).Apply(phase + m * h, &rho[k], &z[k]);
+    (m % 2 == 0 ? crest : root).Apply(phase + m * h, &r, &zz);
+    put(r, zz, false);
     slope[sk] = IntervalSlope(m, s);
-    k += step;
     sk += step;
   }
   if (g.end_on_grid) {
-    (g.m_end % 2 == 0 ? crest : root).Apply(g.u_end, &rho[k], &z[k]);
+    (g.m_end % 2 == 0 ? crest : root).Apply(g.u_end, &r, &zz);
   } else {
-    rho[k] = end_rho;
-    z[k] = end_z;
+    r = end_rho;
+    zz = end_z;
   }
-  const bool is_strict = FinishProfile(rho, z, drho_dz, n);
+  put(r, zz, false);
+  if (!sorted) SortProfile(rho, z, drho_dz, n);
+  drho_dz[n - 1] = 0.0;
   if (strict != nullptr) *strict = is_strict;
   return n;
 }
