@@ -950,8 +950,8 @@ template <bool kAvx2>
     int ns;
     Vector3 b;
     if (in_blocks) {
-      const FrameBlock& f = blocks[static_cast<unsigned>(j) / kFrameLanes];
-      const int l = static_cast<int>(static_cast<unsigned>(j) % kFrameLanes);
+      const FrameBlock& f = blocks[FrameBlock::Block(j)];
+      const int l = FrameBlock::Lane(j);
       ns = KernelScrewProfile<kAvx2>(screw_c, f, l, 0.0, hole.length, sr, sz, sk, slope,
                                      &strict);
       b = Vector3(f.b_x[l], f.b_y[l], f.b_z[l]);

@@ -322,6 +322,9 @@ template <int W>
 // (grid 0), for its end vertices are here.
 struct FrameBlock {
   static constexpr int L = kFrameLanes;
+  // section j >= 0 is lane Lane(j) of block Block(j)
+  static int Block(int j) { return static_cast<int>(static_cast<unsigned>(j) / L); }
+  static int Lane(int j) { return static_cast<int>(static_cast<unsigned>(j) % L); }
   // a crest or root VertexMap
   struct Map {
     double d0[L], d1[L], rho0[L], rho1[L], rho2[L], z0[L], z1[L], z2[L];
@@ -341,11 +344,17 @@ struct BlockMap {
   const FrameBlock::Map* m;
   int l;
   void Apply(double u, double* rho, double* z) const {
-    const double d = m->d0[l] + m->d1[l] * u, d2 = d * d;
-    *rho = m->rho0[l] + m->rho1[l] * u + m->rho2[l] * d2;
-    *z = m->z0[l] + m->z1[l] * u + m->z2[l] * d2;
+    const SectionFrame::VertexMap v{m->d0[l],   m->d1[l], m->rho0[l], m->rho1[l],
+                                    m->rho2[l], m->z0[l], m->z1[l],   m->z2[l]};
+    v.Apply(u, rho, z);
   }
 };
+// A group's W lanes v into lanes [l0, l0 + W) of a FrameBlock field: one vector store.
+template <class V>
+[[gnu::always_inline]] inline void PutLanes(double* field, int l0, const V& v) {
+  __builtin_memcpy(field + l0, &v, sizeof(V));
+}
+
 inline double MapZ0(const SectionFrame::VertexMap& m) { return m.z0; }
 inline double MapZ0(const BlockMap& m) { return m.m->z0[m.l]; }
 inline double MapZ1(const SectionFrame::VertexMap& m) { return m.z1; }
@@ -392,11 +401,11 @@ template <int W>
     decltype(zero < zero) odd = {};
     for (int q = 0; q < groups; ++q) {
       const int j = j0 + q * W;
-      FrameBlock& fb = out[static_cast<unsigned>(j) / kFrameLanes];
-      const int l0 = static_cast<int>(static_cast<unsigned>(j) % kFrameLanes);
-      // the group's lanes into one field of its block
-      auto put = [l0](double* field, const V& v)
-                     __attribute__((always_inline)) { __builtin_memcpy(field + l0, &v, sizeof(V)); };
+      FrameBlock& fb = out[FrameBlock::Block(j)];
+      const int l0 = FrameBlock::Lane(j);
+      auto put = [l0](double* field, const V& v) __attribute__((always_inline)) {
+        PutLanes(field, l0, v);
+      };
       V co, si;
       __builtin_memcpy(&co, cos_phi + j, sizeof(V));
       __builtin_memcpy(&si, sin_phi + j, sizeof(V));
@@ -488,10 +497,11 @@ template <int W>
     }
     for (int q = 0; q < groups; ++q) {
       const int j = j0 + q * W;
-      FrameBlock& fb = out[static_cast<unsigned>(j) / kFrameLanes];
-      const int l0 = static_cast<int>(static_cast<unsigned>(j) % kFrameLanes);
-      auto put = [l0](double* field, const V& v)
-                     __attribute__((always_inline)) { __builtin_memcpy(field + l0, &v, sizeof(V)); };
+      FrameBlock& fb = out[FrameBlock::Block(j)];
+      const int l0 = FrameBlock::Lane(j);
+      auto put = [l0](double* field, const V& v) __attribute__((always_inline)) {
+        PutLanes(field, l0, v);
+      };
       const V phase = phase_s[q];
       put(fb.screw_phase, phase);
       // the end vertices: ScrewVertex at u_ax = 0 and at the length, ProfileRadius's radius
