@@ -96,11 +96,23 @@ def test_drive_angle_rotates_the_slot_about_the_screw_axis():
 
 
 def test_iso_metric_sizes_are_one_parameter_away():
+    from screwsim.screws import ISO_CHEESE_HEAD
+
     for size in ("M3", "M4", "M5", "M6", "M8", "M10", "M12"):
         screw = ScrewSpec.iso_metric(size)
         scene = build_scene(screw=screw, tool=ToolSpec(blade_thickness=0.8 * screw.slot_width,
                                                        blade_width=1.2 * screw.head_radius))
-        assert scene.model.body("screw").mass[0] > 0
+        m = scene.model
+        p, d, dk, k, n, t = (x * 1e-3 for x in ISO_CHEESE_HEAD[size])
+        # the compiled geometry is the standard's: head diameter, slot width, thread pitch
+        assert m.geom("head_base").size[0] == pytest.approx(dk / 2)
+        assert m.geom("slot_floor").size[1] == pytest.approx(n / 2)
+        assert screw.pitch == pytest.approx(p) and screw.major_radius == pytest.approx(d / 2)
+        # its mass: steel cylinders of the head (less its slot) and the shank at the thread's
+        # mean radius (an independent estimate; the model's shank is that cylinder too)
+        r_shank = 0.5 * (screw.major_radius + screw.minor_radius)
+        volume = math.pi * (dk / 2) ** 2 * k - n * dk * t + math.pi * r_shank**2 * 2 * d
+        assert m.body("screw").mass[0] == pytest.approx(7850.0 * volume, rel=0.1)
     assert ScrewSpec.iso_metric("M6").pitch == pytest.approx(1.0e-3)
     assert ScrewSpec.iso_metric("m10").minor_radius == pytest.approx(5e-3 - 0.61343 * 1.5e-3)
 

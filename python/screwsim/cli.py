@@ -220,9 +220,12 @@ def _cmd_paper(args) -> int:
     from .config import run_configs
 
     cfg = _config_from_args(args)
-    seeds = range(args.trials)
+    seeds = range(args.first_seed, args.first_seed + args.trials)
     t0 = time.perf_counter()
     frames = {}
+    print(f"screwsim paper: seeds {seeds.start}-{seeds.stop - 1}; the estimate off by up to "
+          f"{cfg.protocol.estimate_error * 1e3:g} mm ({cfg.protocol.estimate_error_shape}) in the "
+          f"head plane, +-{cfg.protocol.estimate_error_z * 1e3:g} mm in height", flush=True)
     for task in PAPER_TASKS:
         print(f"running {args.trials} {task} trials on {args.workers} worker(s) ...", flush=True)
         frames[task] = run_configs(cfg.with_changes({"task": task}), seeds,
@@ -275,6 +278,38 @@ def _slide_band(m) -> str | None:
         return f"not exercised: no trial slid on the head (found at touchdown in {len(m)})"
     n = int(m["normal_force_min_n"].notna().sum())
     return _band(m, "normal_force_min_n", "normal_force_max_n") + f" ({n} trials slid)"
+
+
+def _slide_share(m) -> str | None:
+    """The share of the sliding time inside 1 +- 0.03 N, pooled over the trials (weighted by
+    each trial's sliding time), and the worst trial's."""
+    if _col(m, "normal_force_in_band_frac") is None:
+        return None
+    ok = m["sliding_time_s"] > 0
+    if not ok.any():
+        return "not exercised: no trial slid on the head"
+    w, f = m.loc[ok, "sliding_time_s"], m.loc[ok, "normal_force_in_band_frac"]
+    return (f"{(w * f).sum() / w.sum() * 100:.1f} % of {w.sum():.0f} s of sliding "
+            f"({int(ok.sum())} trials; worst trial {f.min() * 100:.0f} %)")
+
+
+def _passes(m) -> str | None:
+    if _col(m, "search_passes") is None:
+        return None
+    p = m["search_passes"]
+    out = (f"median {p.median():.0f}, max {p.max():.0f}; the search ran (>= 1 pass) in "
+           f"{int((p >= 1).sum())}/{len(m)}")
+    if _col(m, "head_probes") is not None and (m["head_probes"] > 0).any():
+        out += f"; touch probes off the head in {int((m['head_probes'] > 0).sum())}"
+    return out
+
+
+def _localized(m) -> str | None:
+    a, b = _col(m, "centre_error_estimate_mm"), _col(m, "centre_error_localized_mm")
+    if a is None or b is None:
+        return None
+    return (f"median {a.median():.2f} mm in the estimate -> {b.median():.2f} mm localized "
+            f"(worst {b.max():.2f} mm)")
 
 
 def _torquing_band(d, lo_col="axial_force_min_n", hi_col="axial_force_max_n") -> str | None:
@@ -332,7 +367,13 @@ PAPER_ROWS = [
      f"3 of 3 in {int((d['iterations'] >= 3).sum())}/{len(d)}", "drive: iterations"),
     ("run to seat (mount + drive)", "-", "20/20 seated at the target torque",
      lambda m, d, f: _seated(f), "fasten: seated"),
-    ("normal force sliding on the head", "1 +/- 0.03 N", "same band, measured",
+    ("search passes per trial", "up to 4", "the search runs in >= half",
+     lambda m, d, f: _passes(m), "mount: search_passes"),
+    ("head-centre error", "-", "reported",
+     lambda m, d, f: _localized(m), "mount: centre_error_*_mm"),
+    ("normal force sliding on the head", "1 +/- 0.03 N", ">= 95 % of the sliding time",
+     lambda m, d, f: _slide_share(m), "mount: normal_force_in_band_frac"),
+    ("normal force sliding on the head, extremes", "-", "reported",
      lambda m, d, f: _slide_band(m), "mount: normal_force_min_n, normal_force_max_n"),
     ("normal force sliding along the slot", "1 +/- 0.03 N", "same band, measured",
      lambda m, d, f: _phase_means(m, ("to_boundary", "centre")),
@@ -839,6 +880,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "Exit 1 if the tasks do not exist.")
     p.add_argument("--trials", type=_int_at_least(1), default=20,
                    help="trials per task (default 20)")
+    p.add_argument("--first-seed", type=_int_at_least(0), default=100000,
+                   help="the first seed (default 100000: held-out seeds, which no tuning has "
+                   "seen; 0-999 are for development)")
     p.add_argument("--workers", type=_int_at_least(1), default=2,
                    help="local processes (default 2)")
     _add_config_args(p, task=False)

@@ -9,12 +9,13 @@ pose error and friction, one factor at a time and all the target faults together
 or ``screwsim robustness --trials 100``. Every trial is one row of a Parquet dataset written by
 :mod:`screwsim.sweep` (killed and started again, the study goes on where it stopped; the
 points a study shares, such as the perfect-sensor baseline, run once). The factors and their
-values are those of the robustness issue; the targets: >= 95 % success with F/T noise
-sigma = 0.05 N, bias 0.1 N, latency 5 ms and a 3 mm head-centre estimate error, each alone and
-all together.
+values are those of the robustness issue; the base is the default protocol (the camera-grade
+estimate: a 6 mm disc in the head plane and +-1 mm in height); the targets: >= 95 % success
+with F/T noise sigma = 0.05 N, bias 0.1 N and latency 5 ms, each alone and all three together,
+and with the estimate exactly 7 mm off.
 
-The head-centre estimate error here is *exactly* the factor's value, in a direction drawn per
-seed (``protocol.estimate_error_shape = "circle"``): the paper protocol's disc of that radius
+Along the estimate-error factor the in-plane error is *exactly* the factor's value, in a
+direction drawn per seed (``protocol.estimate_error_shape = "circle"``): a disc of that radius
 would test mostly smaller errors. A bias is the same on the three force axes (a norm of
 sqrt(3) x the value). The skill zeroes the F/T sensor on the free tool before contact, as one
 does with a real sensor; drift after that is not in the study (see :class:`SensorConfig`).
@@ -32,8 +33,8 @@ import numpy as np
 from .config import ConfigError, TrialConfig
 from .sweep import SweepReport, SweepSpec, load_results, run_sweep
 
-__all__ = ["FACTORS", "TARGETS", "TARGET_RATE", "TARGET_TRIALS", "Factor", "RobustnessStudy",
-           "plot_robustness", "report", "wilson"]
+__all__ = ["FACTORS", "TARGETS", "TARGET_RATE", "TARGET_TRIALS", "TOGETHER", "Factor",
+           "RobustnessStudy", "plot_robustness", "report", "wilson"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,7 @@ class Factor:
     label: str
     unit: str = ""
     scale: float = 1.0   # displayed value = value x scale
+    extra: tuple = ()    # (key, value) pairs set with every value of the factor
 
     def show(self, value) -> str:
         x = value * self.scale
@@ -58,14 +60,16 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
            "N"),
     Factor("bias", "sensor.force_bias", (0.0, 0.1, 0.3), "F/T force bias (each axis)", "N"),
     Factor("latency", "sensor.latency", (0.0, 0.002, 0.005, 0.010), "F/T latency", "ms", 1e3),
-    Factor("estimate_error", "protocol.estimate_error", (0.0, 1e-3, 2e-3, 3e-3, 4e-3),
-           "head-centre estimate error", "mm", 1e3),
+    Factor("estimate_error", "protocol.estimate_error", (3e-3, 6e-3, 7e-3, 9e-3, 12e-3),
+           "head-centre estimate error (exact, in the plane)", "mm", 1e3,
+           extra=(("protocol.estimate_error_shape", "circle"),)),
     Factor("friction", "scene.thread_friction", (0.1, 0.2, 0.3, 0.4), "thread friction mu"),
 )}
 
-# the issue's target point: each alone, and all together
+# the issues' target points: each alone, and the sensor faults all together
 TARGETS: dict[str, float] = {"noise": 0.05, "bias": 0.1, "latency": 0.005,
-                             "estimate_error": 3e-3}
+                             "estimate_error": 7e-3}
+TOGETHER: tuple[str, ...] = ("noise", "bias", "latency")
 TARGET_RATE = 0.95
 TARGET_TRIALS = 100  # the least trials per point for a target to count as met
 
@@ -82,8 +86,8 @@ def wilson(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float,
 
 
 def _base_config(task: str) -> TrialConfig:
-    # the estimate error of the study is exact (on a circle), whatever factor is varied
-    return TrialConfig.from_dict({"task": task, "protocol.estimate_error_shape": "circle"})
+    # the default protocol: the camera-grade estimate (6 mm disc, +-1 mm in height)
+    return TrialConfig.from_dict({"task": task})
 
 
 @dataclass(frozen=True)
@@ -94,13 +98,13 @@ class RobustnessStudy:
         trials: seeds per point (``first_seed`` .. ``first_seed + trials - 1``; the same seeds
             at every point, so points are compared on the same screws).
         factors: names in :data:`FACTORS` to vary one at a time (others at the base).
-        together: also run the point with all :data:`TARGETS` faults at once.
+        together: also run the point with the :data:`TOGETHER` target faults at once.
         targets_only: only the target points (each alone, all together) and the base.
         task: the task whose success is counted.
         first_seed: the first seed.
         workers: local processes.
-        base: the config every point starts from (default: the task's defaults with the
-            estimate error drawn on a circle, 1 mm).
+        base: the config every point starts from (default: the task's defaults, the
+            camera-grade estimate).
     """
 
     trials: int = 100
@@ -143,12 +147,12 @@ class RobustnessStudy:
             if self.targets_only and name not in TARGETS:
                 continue
             for val in values:
-                out.append((name, val, self._config({f.key: val})))
+                out.append((name, val, self._config({f.key: val, **dict(f.extra)})))
         if self.targets_only:
             out.insert(0, ("base", None, self.base))
         if self.together:
             out.append(("all", None, self._config(
-                {FACTORS[n].key: val for n, val in TARGETS.items()})))
+                {FACTORS[n].key: TARGETS[n] for n in TOGETHER})))
         return out
 
     def _config(self, changes: Mapping) -> TrialConfig:

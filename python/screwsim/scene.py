@@ -11,7 +11,7 @@ Built with :class:`mujoco.MjSpec` from ``models/iiwa14.xml`` and the parameters 
 - {s} screw frame = the screw body's frame: on the axis at the shank's end, z towards the
   head, x along the slot (the drive direction).
 - {h} hole frame, site ``hole``: centre of the hole's entry plane (the substrate's top face),
-  z into the hole (world -z), x = world x.
+  z into the hole (world -z), x at ``hole_phase`` from world x (where the hole's helix starts).
 
 Contact geometry for millimetre parts (MUJOCO-NOTES "Small parts and contact"):
 
@@ -114,9 +114,14 @@ class SceneConfig:
         tool: sensor and screwdriver.
         head_position: centre of the screw head's top face in {w} (m).
         drive_angle: angle of the slot about the screw axis, from world x (rad).
+        hole_phase: angle of the tapped hole's thread about its axis, from world x (rad): the
+            hole frame {h} is turned by it, so the helix starts there. With ``drive_angle`` it
+            sets how deep the screw sits (:func:`thread_placement`); trials draw it per seed,
+            so the premount gap says nothing about the slot's angle.
         premount_gap: requested gap between the head's underside and the substrate (m) at the
-            start. The screw is placed on its thread, centred in the free play, so the actual
-            gap (:attr:`Scene.premount_gap`) differs from it by at most half a pitch.
+            start (the nominal set-up the robot is told). The screw is placed on its thread,
+            centred in the free play, so the actual gap (:attr:`Scene.premount_gap`) differs
+            from it by at most half a pitch.
         tilt: tool tilt eta about the tool's y axis for the initial posture (rad), [0, pi/4].
         timestep: physics time step (s), in (0, control_period]; control_period must be an
             integer multiple of it.
@@ -145,6 +150,7 @@ class SceneConfig:
     tool: ToolSpec = field(default_factory=ToolSpec)
     head_position: tuple[float, float, float] = (0.3, 0.0, 0.4)
     drive_angle: float = 0.0
+    hole_phase: float = 0.0
     premount_gap: float = 3.0e-3
     tilt: float = math.pi / 10
     timestep: float = 5.0e-4
@@ -168,7 +174,8 @@ class SceneConfig:
             raise TypeError(f"tool must be a ToolSpec, got {type(self.tool).__name__}")
         object.__setattr__(self, "head_position",
                            tuple(v.vector("head_position", self.head_position, 3)))
-        v.real("drive_angle", self.drive_angle)
+        v.real("drive_angle", self.drive_angle, low=-1e3, high=1e3)
+        v.real("hole_phase", self.hole_phase, low=-1e3, high=1e3)
         v.real("premount_gap", self.premount_gap, low=0.0, high=self.screw.length)
         v.real("tilt", self.tilt, low=0.0, high=math.pi / 4)
         v.real("control_period", self.control_period, low=1e-4, high=0.01)
@@ -322,15 +329,18 @@ def thread_placement(cfg: SceneConfig) -> tuple[float, float]:
     """Where the screw sits on its thread at the start: (turns, gap).
 
     The screw is concentric with the hole, centred in the thread's free play (no contact), with
-    its slot at ``cfg.drive_angle`` from world x: in the thread model's frames that is
-    ``X_hs = ThreadModel.centred_pose(turns)`` with ``R_WS = Rz(-2 pi turns)``, so
-    ``turns = n - drive_angle / 2 pi`` for the integer n that brings the head's underside
-    closest to ``premount_gap`` above the substrate. ``gap`` is the resulting gap (m).
+    its slot at ``cfg.drive_angle`` from world x. The hole frame is {h} = Rz(hole_phase) Rx(pi)
+    in {w}, and in the thread model's frames the screw sits at
+    ``X_hs = ThreadModel.centred_pose(turns)``, which turns it by ``R_WS = Rz(hole_phase - 2 pi
+    turns)``; so ``turns = n - (drive_angle - hole_phase) / 2 pi`` for the integer n that
+    brings the head's underside closest to ``premount_gap`` above the substrate. ``gap`` is
+    the resulting gap (m).
     """
     sc = cfg.screw
     depth_wanted = sc.length - cfg.premount_gap
-    n = round(depth_wanted / sc.pitch + cfg.drive_angle / (2 * math.pi))
-    turns = n - cfg.drive_angle / (2 * math.pi)
+    rel = (cfg.drive_angle - cfg.hole_phase) / (2 * math.pi)
+    n = round(depth_wanted / sc.pitch + rel)
+    turns = n - rel
     if turns * sc.pitch > sc.length:  # never deeper than the shank
         turns -= 1.0
     return turns, sc.length - turns * sc.pitch
@@ -436,8 +446,9 @@ def _add_substrate(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                                 pos=[x, y, top + 1e-5],
                                 rgba=[0.1, 0.1, 0.1, 1], group=1)
     _no_contact(g)
-    # {h}: z into the hole (world -z), x = world x  -> rotation of pi about x
-    spec.worldbody.add_site(name="hole", pos=[x, y, top], quat=[0, 1, 0, 0],
+    # {h}: z into the hole (world -z), x at hole_phase from world x: Rz(hole_phase) Rx(pi)
+    c, s = math.cos(cfg.hole_phase / 2), math.sin(cfg.hole_phase / 2)
+    spec.worldbody.add_site(name="hole", pos=[x, y, top], quat=[0, c, s, 0],
                             size=[0.001, 0, 0], group=4)
 
 

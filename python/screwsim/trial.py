@@ -45,35 +45,50 @@ TASKS: dict[str, Callable] = {}
 
 @dataclass(frozen=True)
 class ProtocolConfig:
-    """How a trial is randomized (SI units).
+    """How a trial is randomized (SI units; SPEC "Trial protocol").
+
+    The robot is told a head-centre estimate as a camera gives it: off by a 3-D error, drawn
+    in the head plane (``estimate_error``, ``estimate_error_shape``) and along the screw axis
+    (``estimate_error_z``). The default (6 mm disc, +-1 mm) is about 0.75 of the paper head's
+    radius, so the force-guided search really runs; up to 20 mm the estimate is often off the
+    head, and the robot must find the head by touch first.
 
     Attributes:
         head_center: centre of the cube the head centre is drawn from, {w} (m).
-        cube_size: edge of that cube (m), >= 0 (0: always at ``head_center``).
+        cube_size: edge of that cube (m), in [0, 0.2] (0: always at ``head_center``).
         drive_angle: None to draw the slot direction uniformly in [0, 2 pi), else fixed (rad).
-        estimate_error: radius of the disc, in the head plane, from which the error of the
-            head-centre estimate is drawn uniformly (m), >= 0.
-        estimate_error_shape: ``"disc"`` (default: uniform over that disc, the paper's
-            protocol) or ``"circle"`` (an error of exactly ``estimate_error``, in a direction
-            drawn per seed: the robustness study's worst case for that bound).
-        estimate_offset: None to draw the estimate's error as above, else a fixed error
-            (dx, dy) in {w} (m), e.g. to put the touchdown at a chosen place on the head.
+        estimate_error: in-plane radius of the estimate's error (m), in [0, 0.02].
+        estimate_error_shape: ``"disc"`` (default: uniform over that disc) or ``"circle"`` (an
+            error of exactly ``estimate_error``, in a direction drawn per seed: the worst case
+            for that bound).
+        estimate_error_z: the estimate's height error is uniform in +- this (m), in [0, 5e-3].
+        estimate_offset: None to draw the estimate's in-plane error as above, else a fixed
+            error (dx, dy) in {w} (m), within 0.02 m, e.g. to put the touchdown at a chosen
+            place on the head (the height error is still drawn).
+        hole_phase: None to draw the tapped hole's thread phase uniformly in [0, 2 pi) (so the
+            premount gap, and with it the substrate's height, says nothing about the slot's
+            angle), else fixed (rad; ``SceneConfig.hole_phase``).
     """
 
     head_center: tuple[float, float, float] = (0.3, 0.0, 0.4)
     cube_size: float = 0.05
     drive_angle: float | None = None
-    estimate_error: float = 1.0e-3
+    estimate_error: float = 6.0e-3
     estimate_offset: tuple[float, float] | None = None
     estimate_error_shape: str = "disc"
+    estimate_error_z: float = 1.0e-3
+    hole_phase: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "head_center",
                            tuple(v.vector("head_center", self.head_center, 3)))
         v.real("cube_size", self.cube_size, low=0.0, high=0.2)
         if self.drive_angle is not None:
-            v.real("drive_angle", self.drive_angle)
-        v.real("estimate_error", self.estimate_error, low=0.0, high=0.01)
+            v.real("drive_angle", self.drive_angle, low=-1e3, high=1e3)
+        if self.hole_phase is not None:
+            v.real("hole_phase", self.hole_phase, low=-1e3, high=1e3)
+        v.real("estimate_error", self.estimate_error, low=0.0, high=0.02)
+        v.real("estimate_error_z", self.estimate_error_z, low=0.0, high=5e-3)
         if self.estimate_error_shape not in ("disc", "circle"):
             raise ValueError(f"estimate_error_shape must be 'disc' or 'circle', got "
                              f"{self.estimate_error_shape!r}")
@@ -86,12 +101,14 @@ class ProtocolConfig:
 
 @dataclass(frozen=True)
 class TrialSetup:
-    """What one seed draws: the scene's truth and what the skill is told."""
+    """What one seed draws: the scene's truth (``scene``: for the simulator and the scoring)
+    and what the robot is told (``head_estimate`` and the error bounds: :meth:`knowledge`)."""
 
     seed: int
     scene: SceneConfig
     head_estimate: np.ndarray  # (3,) estimated head centre (top face) in {w}, m
-    error_bound: float         # the estimate's error bound the skill is told (m)
+    error_bound: float         # the in-plane error bound the robot is told (m)
+    height_error: float = 0.0  # the height error bound the robot is told (m)
     sensor: SensorConfig | None = None  # sensor faults (None: perfect sensors), seeded by seed
 
     def apply_sensor(self, sim) -> None:
@@ -99,28 +116,50 @@ class TrialSetup:
         if self.sensor is not None and self.sensor.enabled:
             sim.set_sensor_model(self.sensor, seed=self.seed)
 
+    def knowledge(self):
+        """What the robot knows (:class:`~screwsim.skills.Knowledge`): the estimate, its error
+        bounds, and the part's nominal drawing (the screw, the tool, the substrate's plane
+        placed from the estimate by the nominal head height and premount gap). The one place
+        a skill's knowledge is made; nothing in it comes from the simulated truth (the true
+        head pose, slot angle, hole phase or actual gap)."""
+        from .skills import Knowledge
+
+        cfg = self.scene
+        axis = np.array([0.0, 0.0, 1.0])  # the substrate's normal, from the fixture's drawing
+        below = cfg.screw.head_height + cfg.premount_gap  # nominal: the gap as requested
+        return Knowledge(head_estimate=self.head_estimate, axis=axis, screw=cfg.screw,
+                         tool=cfg.tool, substrate=self.head_estimate - below * axis,
+                         error_bound=self.error_bound, height_error=self.height_error,
+                         substrate_error=self.height_error + cfg.screw.pitch / 2)
+
 
 def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig,
                sensor: SensorConfig | None = None) -> TrialSetup:
-    """The random part of a trial, from ``seed`` alone (deterministic)."""
+    """The random part of a trial, from ``seed`` alone (deterministic): the head's position,
+    the slot's angle, the hole's thread phase, and the estimate's 3-D error."""
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     c = np.array(protocol.head_center)
     head = c + rng.uniform(-0.5, 0.5, 3) * protocol.cube_size
-    angle = rng.uniform(0.0, 2 * math.pi) if protocol.drive_angle is None \
-        else protocol.drive_angle
-    u = rng.uniform()
+    angle = rng.uniform(0.0, 2 * math.pi)
+    phase = rng.uniform(0.0, 2 * math.pi)
+    u, a, w = rng.uniform(), rng.uniform(0.0, 2 * math.pi), rng.uniform(-1.0, 1.0)
+    if protocol.drive_angle is not None:
+        angle = protocol.drive_angle
+    if protocol.hole_phase is not None:
+        phase = protocol.hole_phase
     r = protocol.estimate_error * (math.sqrt(u) if protocol.estimate_error_shape == "disc"
                                    else 1.0)
-    a = rng.uniform(0.0, 2 * math.pi)
+    dz = protocol.estimate_error_z * w
     if protocol.estimate_offset is None:
-        estimate = head + [r * math.cos(a), r * math.sin(a), 0.0]
+        estimate = head + [r * math.cos(a), r * math.sin(a), dz]
+        bound = protocol.estimate_error
     else:
-        estimate = head + [*protocol.estimate_offset, 0.0]
-    cfg = scene.replace(head_position=tuple(head), drive_angle=float(angle))
-    bound = protocol.estimate_error if protocol.estimate_offset is None \
-        else float(np.hypot(*protocol.estimate_offset))
+        estimate = head + [*protocol.estimate_offset, dz]
+        bound = float(np.hypot(*protocol.estimate_offset))
+    cfg = scene.replace(head_position=tuple(head), drive_angle=float(angle),
+                        hole_phase=float(phase))
     return TrialSetup(seed=seed, scene=cfg, head_estimate=estimate, error_bound=bound,
-                      sensor=sensor)
+                      height_error=protocol.estimate_error_z, sensor=sensor)
 
 
 @dataclass
@@ -433,33 +472,94 @@ def _true_screw_pose(signals: dict, i: int):
     return R, signals["screw_pos"][i]
 
 
-def _score_insertion(scene_cfg: SceneConfig, signals: dict, R_tool: np.ndarray,
-                     p_tip: np.ndarray) -> dict:
-    """Ground truth at the end of mounting: is the blade in the slot, at its bottom, along it,
-    with the tool on the hole's axis? (The screw itself may roll inside its thread's free play
-    by up to ~2 deg, which a 1.6 mm blade in a 2 mm slot does not constrain: reported apart.)"""
+def _screw_frame_point(scene_cfg: SceneConfig, R_WS: np.ndarray, p_WS: np.ndarray,
+                       p: np.ndarray) -> np.ndarray:
+    """A point of {w} in the screw's frame, origin moved to the head's top centre (truth)."""
     sc = scene_cfg.screw
-    R_WS, p_WS = _true_screw_pose(signals, -1)
     head_top = p_WS + R_WS[:, 2] * (sc.length + sc.head_height)
-    rel = R_WS.T @ (p_tip - head_top)                  # tip in the screw frame, at the head top
+    return R_WS.T @ (np.asarray(p) - head_top)
+
+
+def _in_slot(scene_cfg: SceneConfig, rel: np.ndarray, margin: float = 0.2e-3) -> bool:
+    """Is the point ``rel`` (head-top screw frame, see :func:`_screw_frame_point`) inside the
+    slot's cavity: between its walls (to within ``margin``), below the top face, on the head?"""
+    sc = scene_cfg.screw
+    return bool(abs(rel[1]) <= sc.slot_width / 2 + margin and rel[2] < -0.05e-3
+                and math.hypot(rel[0], rel[1]) <= sc.head_radius + margin)
+
+
+def _score_insertion(scene_cfg: SceneConfig, model, data) -> dict:
+    """Ground truth at the end of mounting, read from the simulator: where the blade is in the
+    slot, and whether it is *inserted*: both ends of its bottom edge between the slot's walls
+    (the blade's whole thickness) and at least half the slot's depth below the top face, the tool's axis along the screw's
+    within the slot's clearance, atan((slot width - blade thickness) / slot depth). The other
+    numbers are reported as errors (the screw itself may roll inside its thread's free play by
+    up to ~2 deg, which a 1.6 mm blade in a 2 mm slot does not constrain)."""
+    sc, tool = scene_cfg.screw, scene_cfg.tool
+    R_WS = data.body("screw").xmat.reshape(3, 3).copy()
+    p_WS = data.body("screw").xpos.copy()
+    R_tool = data.site("tip").xmat.reshape(3, 3).copy()
+    p_tip = data.site("tip").xpos.copy()
+    rel = _screw_frame_point(scene_cfg, R_WS, p_WS, p_tip)
     hole_axis = np.array([0.0, 0.0, 1.0])              # the substrate's normal ({h} is -z)
     axis_err = math.degrees(math.acos(np.clip(-R_tool[:, 2] @ hole_axis, -1.0, 1.0)))
     screw_err = math.degrees(math.acos(np.clip(-R_tool[:, 2] @ R_WS[:, 2], -1.0, 1.0)))
     screw_tilt = math.degrees(math.acos(np.clip(R_WS[:, 2] @ hole_axis, -1.0, 1.0)))
     blade = R_WS.T @ R_tool[:, 0]
     yaw_err = math.degrees(math.atan2(abs(blade[1]), abs(blade[0])))  # blade vs slot (s_x)
-    return {"axis_error_deg": axis_err, "tool_screw_angle_deg": screw_err,
-            "screw_tilt_deg": screw_tilt, "blade_yaw_error_deg": yaw_err,
+    half = tool.blade_width / 2 - tool.edge_radius
+    ends = [_screw_frame_point(scene_cfg, R_WS, p_WS, p_tip + k * half * R_tool[:, 0])
+            for k in (-1.0, 1.0)]
+    # the blade's faces (its thickness either side of the edge) between the walls, to within
+    # the contacts' penetration
+    between = all(abs(e[1]) + tool.blade_thickness / 2 <= sc.slot_width / 2 + 0.05e-3
+                  for e in ends)
+    deep = all(-e[2] >= sc.slot_depth / 2 for e in ends)
+    clearance = math.degrees(math.atan((sc.slot_width - tool.blade_thickness) / sc.slot_depth))
+    inserted = between and deep and screw_err <= clearance
+    return {"inserted": bool(inserted), "axis_error_deg": axis_err,
+            "tool_screw_angle_deg": screw_err, "screw_tilt_deg": screw_tilt,
+            "blade_yaw_error_deg": yaw_err,
             "tip_lateral_mm": float(rel[1] * 1e3), "tip_along_mm": float(rel[0] * 1e3),
-            "tip_depth_mm": float(-rel[2] * 1e3)}
+            "tip_depth_mm": float(-rel[2] * 1e3),
+            "blade_end_depth_min_mm": float(min(-e[2] for e in ends) * 1e3)}
+
+
+def _score_search(scene_cfg: SceneConfig, setup: TrialSetup, signals: dict, out) -> dict:
+    """Ground truth about the search: was the corner in the slot when the skill decided it had
+    found the drive (``drive_found``), and how far from the true head centre (in the head
+    plane) the estimate and the skill's localized centre were, and its touched head plane."""
+    sc = scene_cfg.screw
+    head = np.array(scene_cfg.head_position)
+    found = False
+    if out.found and np.isfinite(out.found_time) and len(signals.get("time", ())):
+        i = int(np.clip(np.searchsorted(signals["time"], out.found_time), 0,
+                        len(signals["time"]) - 1))
+        R_WS, p_WS = _true_screw_pose(signals, i)
+        found = _in_slot(scene_cfg, _screw_frame_point(scene_cfg, R_WS, p_WS,
+                                                       signals["tip_true"][i]))
+    R_WS, p_WS = _true_screw_pose(signals, -1) if len(signals.get("time", ())) else \
+        (np.eye(3), head - np.array([0, 0, sc.length + sc.head_height]))
+    top = p_WS + R_WS[:, 2] * (sc.length + sc.head_height)
+    def plane_err(p):
+        e = np.asarray(p) - top
+        return float(np.hypot(e[0], e[1]) * 1e3)
+    return {"drive_found": bool(found),
+            "centre_error_estimate_mm": plane_err(setup.head_estimate),
+            "centre_error_localized_mm": plane_err(out.centre) if np.all(np.isfinite(out.centre))
+            else float("nan"),
+            "centre_spread_mm": float(out.centre_spread * 1e3),
+            "head_top_error_mm": float((out.head_top - top[2]) * 1e3)}
 
 
 def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10,
                 record_states: int | None = None) -> TrialResult:
     """Mount the screwdriver on the screw (paper II) and score it against ground truth.
 
-    The skill is told the estimate's error bound: ``params.estimate_error`` defaults to the
-    protocol's (its offset's size when the offset is fixed)."""
+    The skill is told the estimate and its error bounds (:meth:`TrialSetup.knowledge`); the
+    scoring alone reads the simulator's truth (``drive_found``, ``inserted``, the errors). The
+    skill's own belief is kept apart (``belief_found``, ``belief_inserted``): a belief of
+    insertion that the truth does not bear out is the failure ``false_insertion``."""
     t0 = time.perf_counter()
     scene, rec, kn, failure, metrics = _mount(setup, params, record_every)
     success = failure is None and metrics["inserted"]
@@ -476,12 +576,13 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     from .skills import Knowledge, Mounter, MountParams, Recorder, SkillAbort
 
     if params is None:
-        params = MountParams(estimate_error=max(setup.error_bound, 0.5e-3))
+        params = MountParams()
+    if not isinstance(params, MountParams):
+        raise TypeError(f"params must be a MountParams for task 'mount', got "
+                        f"{type(params).__name__}")
     scene = build_scene(setup.scene)
     m, d = scene.model, scene.data
-    kn = Knowledge(head_estimate=setup.head_estimate, axis=[0.0, 0.0, 1.0],
-                   screw=scene.config.screw, tool=scene.config.tool,
-                   substrate=scene.model.site("hole").pos.copy())
+    kn = setup.knowledge()
     runner = _core.Runner(m, d, scene.config.control_period)
     rec = Recorder(runner, decimation=record_every, time_limit=time_limit)
     mounter = Mounter(rec, kn, params)
@@ -506,22 +607,20 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     except SkillAbort as e:
         failure, out = e.failure, mounter.out
     sig = rec.signals()
-    metrics = {"drive_found": bool(out.found), "inserted": False,
-               "search_passes": out.passes, "mount_time_s": out.mount_time,
+    metrics = {"belief_found": bool(out.found), "belief_inserted": bool(out.inserted),
+               "search_passes": out.passes, "head_probes": out.probes,
+               "rim_points": out.rim_points, "mount_time_s": out.mount_time,
                "found_at": out.found_at, "head_radius_m": scene.config.screw.head_radius,
                "slot_width_m": scene.config.screw.slot_width,
                "head_top_in_s_m": scene.config.screw.length + scene.config.screw.head_height}
-    if out.inserted:
-        s = _score_insertion(scene.config, sig, rec.rotation, rec.position)
-        metrics.update(s)
-        ok = (s["axis_error_deg"] < 1.0 and s["blade_yaw_error_deg"] < 5.0
-              and abs(s["tip_lateral_mm"]) < scene.config.screw.slot_width / 2 * 1e3
-              and s["tip_depth_mm"] > scene.config.screw.slot_depth * 1e3 - 0.3)
-        metrics["inserted"] = ok
-        if not ok and failure is None:
-            failure = "false_insertion"
+    metrics.update(_score_search(scene.config, setup, sig, out))
+    s = _score_insertion(scene.config, m, d)
+    metrics.update(s)
+    if out.inserted and not s["inserted"] and failure is None:
+        failure = "false_insertion"
     metrics.update(_force_stats(rec))
     metrics.update(_band(metrics, "slide", "normal_force"))
+    metrics.update(_sliding_band(rec))
     return scene, rec, kn, failure, metrics
 
 
@@ -566,6 +665,22 @@ def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "ce
         out[f"fn_{name}_min"] = float(x.min())
         out[f"fn_{name}_max"] = float(x.max())
     return out
+
+
+#: The paper's normal-force band while sliding on the head (N): 1 +- 0.03 N (paper II-B.1).
+PAPER_SLIDING_BAND = (0.97, 1.03)
+
+
+def _sliding_band(rec, names=("slide",)) -> dict:
+    """``normal_force_in_band_frac``: the share of the sliding time (the steady windows of
+    :func:`_steady`, the force the controller saw) inside PAPER_SLIDING_BAND, and
+    ``sliding_time_s``, the time it is a share of; NaN / 0 when the tip never slid."""
+    lo, hi = PAPER_SLIDING_BAND
+    parts = [-rows[:, 48 + 2] for _, rows in _steady(rec, names)]
+    x = np.concatenate(parts) if parts else np.zeros(0)
+    frac = float(np.mean((x >= lo) & (x <= hi))) if len(x) else float("nan")
+    return {"normal_force_in_band_frac": frac,
+            "sliding_time_s": float(len(x) * rec.decimation * rec.runner.control_period)}
 
 
 def _tangential_stats(rec, names=("stroke",)) -> dict:
@@ -665,14 +780,6 @@ def _inserted_posture(scene, kn, margin: float = 0.15):
     return best[1]
 
 
-def _knowledge(setup: TrialSetup, scene) -> "object":
-    from .skills import Knowledge
-
-    return Knowledge(head_estimate=setup.head_estimate, axis=[0.0, 0.0, 1.0],
-                     screw=scene.config.screw, tool=scene.config.tool,
-                     substrate=scene.model.site("hole").pos.copy())
-
-
 def _drive_metrics(scene, rec, out, sig) -> dict:
     """The driving outcome, measured by the skill and by ground truth (from the first stroke
     on: before it the screw only drops through its thread's free play). ``turns`` and
@@ -712,7 +819,7 @@ def _drive_metrics(scene, rec, out, sig) -> dict:
             "advance_per_turn_pitch": per_turn(-1),
             "rundown_turns": float(turns[k_snug]), "rundown_advance_m": float(drop[k_snug]),
             "rundown_advance_per_turn_pitch": per_turn(k_snug),
-            "seated": bool(out.seated), "snug": bool(out.snug),
+            "belief_seated": bool(out.seated), "snug": bool(out.snug),
             "snug_angle_rad": float(out.snug_angle),
             "final_torque_nm": float(out.final_torque), "tool_turned_rad": out.turned}
 
@@ -735,7 +842,7 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     params = DriveParams() if params is None else params
     scene = build_scene(setup.scene)
     m, d = scene.model, scene.data
-    kn = _knowledge(setup, scene)
+    kn = setup.knowledge()
     runner = _core.Runner(m, d, scene.config.control_period)
     rec = Recorder(runner, decimation=record_every, time_limit=300.0)
     q0 = _inserted_posture(scene, kn)
@@ -763,7 +870,10 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
     metrics.update(_band(stats, "stroke", "axial_force"))
     metrics.update(_tangential_stats(rec))
     metrics.update(_cruise_stats(rec, out.cruise_windows))
-    success = failure is None and (out.seated if to_seat else out.iterations >= iterations)
+    if to_seat and out.seated and not metrics["seated"] and failure is None:
+        failure = "false_seating"
+    success = failure is None and (metrics["seated"] if to_seat
+                                   else out.iterations >= iterations)
     return TrialResult(seed=setup.seed, task="fasten" if to_seat else "drive", success=success,
                        failure=failure, sim_time_s=rec.time,
                        wall_time_s=time.perf_counter() - t0, phases=list(rec.phases),
@@ -787,8 +897,19 @@ def _clamp_metrics(scene, d) -> dict:
             load += f6[0]
     inst = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "thread")
     st = d.plugin_state[m.plugin_stateadr[inst]:m.plugin_stateadr[inst] + 9]
+    # the head's underside above the substrate's top face, on the screw's axis (truth)
+    R_WS = d.body("screw").xmat.reshape(3, 3)
+    under = d.body("screw").xpos + R_WS[:, 2] * scene.config.screw.length
+    gap = float(under[2] - d.site("hole").xpos[2])
     return {"bearing_load_n": float(load), "clamp_force_n": float(st[2]),
-            "thread_contact_radius_m": float(st[7])}
+            "thread_contact_radius_m": float(st[7]), "head_gap_mm": gap * 1e3,
+            "seated": bool(gap < SEATED_GAP and load > SEATED_LOAD)}
+
+
+#: Scoring a screw as seated (truth): the head's underside within this of the substrate (m)
+#: and bearing on it with at least this load (N).
+SEATED_GAP = 0.1e-3
+SEATED_LOAD = 10.0
 
 
 TASKS["drive"] = _task_drive
@@ -837,9 +958,13 @@ def _task_fasten(setup: TrialSetup, *, mount_params=None, drive_params=None,
         metrics.update(_band(stats, "stroke", "axial_force"))
         metrics.update(_tangential_stats(rec))
         metrics.update(_cruise_stats(rec, out.cruise_windows))
-    metrics["seated"] = bool(out.seated)
+    metrics["belief_seated"] = bool(out.seated)
+    if "seated" not in metrics:
+        metrics["seated"] = _clamp_metrics(scene, scene.data)["seated"]
+    if out.seated and not metrics["seated"] and failure is None:
+        failure = "false_seating"
     metrics["driving_time_s"] = rec.time - t_mounted
-    success = failure is None and metrics["inserted"] and out.seated
+    success = failure is None and metrics["inserted"] and metrics["seated"]
     return TrialResult(seed=setup.seed, task="fasten", success=success, failure=failure,
                        sim_time_s=rec.time, wall_time_s=time.perf_counter() - t0,
                        phases=list(rec.phases), metrics=metrics,

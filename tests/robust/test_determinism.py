@@ -64,7 +64,12 @@ def test_a_whole_fastening_trial_is_bit_identical_across_runs_and_worker_counts(
     # mount, drive to seat, tighten: ~40 s simulated, hundreds of phases, the skills' own
     # decisions (search, realignment) all replayed exactly
     digests = assert_deterministic([2], task="fasten", workers=(1, 2))
-    assert len(digests) == 1
+    # and what was replayed is the whole job: the digest of a full, successful trial, with a
+    # search on the way (the camera-grade estimate) and the run to seat
+    r = screwsim.run_trial(seed=2, task="fasten")
+    assert r.digest() == digests[0] and r.success
+    names = {p.name for p in r.phases}
+    assert {"slide", "rotation_1", "stroke", "tighten"} <= names and len(r.phases) > 50
 
 
 def test_a_faulty_sensor_driving_trial_is_bit_identical_too():

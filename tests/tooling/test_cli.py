@@ -93,8 +93,9 @@ def test_a_bad_config_file_is_one_line_naming_the_key_and_exit_2(capsys, tmp_pat
     for argv in (["trial", "--seed", "0", "--config", str(f)],
                  ["sweep", str(_as_sweep(tmp_path, content))]):
         code, out, err = run(capsys, *argv)
-        assert code == 2 and out == "" or argv[0] == "sweep"
         assert code == 2
+        if argv[0] == "trial":  # nothing runs; a sweep has printed its header first
+            assert out == ""
         assert len(err.strip().splitlines()) == 1 and message in err
 
 

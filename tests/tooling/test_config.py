@@ -90,7 +90,7 @@ def test_out_of_range_is_the_dataclass_own_message_with_the_full_key():
     e = _error({"scene.thread_friction": 5.0})
     assert str(e) == f"scene.{own.value}" and e.key == "scene.thread_friction"
     assert str(_error({"protocol.estimate_error": 0.5})).startswith(
-        "protocol.estimate_error must be a finite number in [0.0, 0.01], got 0.5")
+        "protocol.estimate_error must be a finite number in [0.0, 0.02], got 0.5")
     assert str(_error({"scene.screw.minor_radius": 0.01})).startswith(
         "scene.screw.minor_radius must be in (0, major_radius=0.005)")
     # a cross-field check of SceneConfig: the blade must fit the slot of the chosen size
@@ -208,8 +208,11 @@ def test_a_circle_estimate_error_is_exactly_that_far_off():
         s = draw_setup(seed, ProtocolConfig(estimate_error=3e-3, estimate_error_shape="circle"),
                        SceneConfig())
         d = s.head_estimate - np.asarray(s.scene.head_position)
-        assert abs(np.linalg.norm(d) - 3e-3) < 1e-12 and d[2] == 0.0 and s.error_bound == 3e-3
+        # exactly 3 mm in the head plane; the height error is drawn apart, within +-1 mm
+        assert abs(np.hypot(d[0], d[1]) - 3e-3) < 1e-12 and abs(d[2]) <= 1e-3
+        assert s.error_bound == 3e-3 and s.height_error == 1e-3
         disc = draw_setup(seed, ProtocolConfig(estimate_error=3e-3), SceneConfig())
         # the same seed draws the same screw and direction; the disc's error is not longer
         assert disc.scene == s.scene
-        assert np.linalg.norm(disc.head_estimate - np.asarray(disc.scene.head_position)) <= 3e-3
+        e = disc.head_estimate - np.asarray(disc.scene.head_position)
+        assert np.hypot(e[0], e[1]) <= 3e-3 and e[2] == d[2]

@@ -69,13 +69,14 @@ def test_the_tour_notebook_fastens_the_screw_stage_by_stage(kernel, tmp_path):
     assert "outcome: success, seated" in text
     # the stage summary: every stage of the job, in order, each starting where one ended
     rows = [line.split() for line in _block(text, "stages:")[2:]]
-    assert [r[0] for r in rows] == ["tare", "touchdown", "insertion", "seating", "run-down",
-                                    "tightening"]
+    assert [r[0] for r in rows] == ["tare", "touchdown", "search", "insertion", "seating",
+                                    "run-down", "tightening"]
     starts, ends = [float(r[2]) for r in rows], [float(r[3]) for r in rows]
     assert starts[0] == 0.0 and all(abs(a - b) < 0.011 for a, b in zip(ends, starts[1:]))
-    assert int(rows[4][1]) > 10  # the run-down: strokes and their ratchets
-    # the second trial searched for the slot, pass after pass
-    assert re.search(r"mount, seed 4, 3 mm: inserted, found at 'pass \d' after \d passes", text)
+    assert int(rows[5][1]) > 10  # the run-down: strokes and their ratchets
+    # the second trial started off the head: touch probes found it, then the search the slot
+    assert re.search(r"mount, seed 4, 10 mm: inserted, [1-9]\d* touch probes, found at "
+                     r"'pass \d' after \d passes", text)
     torque = float(re.search(r"final torque (\d+\.\d+) N m, clamp force", text.split(
         "snug after")[1]).group(1))
     assert 0.5 <= torque < 0.55
@@ -111,7 +112,7 @@ FACTOR_NAMES = ("noise", "bias", "latency", "estimate_error", "friction")
 def test_the_robustness_notebook_runs_a_small_study_and_tables_it(kernel, tmp_path, monkeypatch):
     monkeypatch.delenv("SCREWSIM_ROBUSTNESS_DATA", raising=False)  # the small live study
     text, pngs = _execute("04_robustness.ipynb", kernel, tmp_path, timeout=300)
-    assert "the full design: 22 points, 19 distinct configs, 1900 trials at 100 seeds" in text
+    assert "the full design: 22 points, 20 distinct configs, 2000 trials at 100 seeds" in text
     assert "4 point(s) x 2 seed(s) of task 'fasten' on 2 process(es)" in text
     assert re.search(r"^ran 8 trials \(0 already done, 0 raised\)", text, re.M)
     # the report: its header, then one line per point of the latency sweep, 2 trials each

@@ -31,12 +31,16 @@ def test_the_design_varies_one_factor_at_a_time_and_shares_the_base():
     assert pts[-1][0] == "all"
     allcfg = pts[-1][2]
     assert allcfg.sensor.force_noise == (0.05,) * 3 and allcfg.sensor.latency == 0.005
-    assert allcfg.sensor.force_bias == (0.1,) * 3 and allcfg.protocol.estimate_error == 3e-3
-    assert {p[2].protocol.estimate_error_shape for p in pts} == {"circle"}
-    # zero noise, zero bias, zero latency and the 1 mm estimate error are the base (the
-    # paper's 1 mm bound): the same trials, one sweep
+    # the sensor faults together, on the default camera-grade estimate (6 mm disc, +-1 mm)
+    assert allcfg.sensor.force_bias == (0.1,) * 3 and allcfg.protocol.estimate_error == 6e-3
+    assert allcfg.protocol.estimate_error_shape == "disc"
+    assert allcfg.protocol.estimate_error_z == 1e-3
+    # along the estimate factor the error is exact (a circle); elsewhere the default disc
+    shapes = {p[0]: p[2].protocol.estimate_error_shape for p in pts}
+    assert shapes["estimate_error"] == "circle" and shapes["noise"] == "disc"
+    # zero noise, zero bias and zero latency are the base: the same trials, one sweep
     keys = [p[2].key() for p in pts]
-    assert len(set(keys)) == len(keys) - 3 and len(study.sweeps("x")) == len(set(keys))
+    assert len(set(keys)) == len(keys) - 2 and len(study.sweeps("x")) == len(set(keys))
     assert study.seeds == (0, 1, 2)
     t = RobustnessStudy(trials=1, targets_only=True).points()
     assert [p[0] for p in t] == ["base", *TARGETS, "all"]

@@ -26,15 +26,23 @@ JOINT7_LIMIT = 3.05433  # rad, the iiwa's A7 (+-175 deg; models/iiwa14.xml)
 
 @dataclass(frozen=True)
 class Knowledge:
-    """What the robot is told about the task.
+    """What the robot is told about the task: the camera's estimate and the part's drawing.
+
+    Made in one place, :meth:`screwsim.trial.TrialSetup.knowledge`, from the estimate and the
+    nominal geometry only. The height of the head's top face is only an estimate here
+    (``height_error``): the skills find the head by touch and measure its plane.
 
     Attributes:
         head_estimate: estimated centre of the head's top face in {w} (3,), m.
-        axis: unit screw axis in {w}, pointing out of the hole (3,) (the substrate is known).
+        axis: unit screw axis in {w}, pointing out of the hole (3,) (the substrate's normal).
         screw: nominal geometry of the screw (head radius, slot width and depth, pitch).
         tool: the screwdriver's geometry (blade width, thickness, edge radius).
-        substrate: a point of the substrate's top face in {w} (3,), m (the part is known);
-            None if not needed.
+        substrate: a point of the substrate's top face in {w} (3,), m, placed from the
+            estimate by the drawing (nominal head height and premount gap); None if not needed.
+        error_bound: the in-plane error bound of ``head_estimate`` (m), >= 0.
+        height_error: the bound of its error along ``axis`` (m), >= 0.
+        substrate_error: the bound of the substrate plane's error along ``axis`` (m), >= 0
+            (the estimate's height error plus the premount gap's spread of half a pitch).
     """
 
     head_estimate: np.ndarray
@@ -42,6 +50,9 @@ class Knowledge:
     screw: ScrewSpec
     tool: ToolSpec
     substrate: np.ndarray | None = None
+    error_bound: float = 0.0
+    height_error: float = 0.0
+    substrate_error: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "head_estimate", v.vector("head_estimate", self.head_estimate, 3))
@@ -52,6 +63,13 @@ class Knowledge:
         object.__setattr__(self, "axis", a / n)
         if self.substrate is not None:
             object.__setattr__(self, "substrate", v.vector("substrate", self.substrate, 3))
+        if not isinstance(self.screw, ScrewSpec):
+            raise TypeError(f"screw must be a ScrewSpec, got {type(self.screw).__name__}")
+        if not isinstance(self.tool, ToolSpec):
+            raise TypeError(f"tool must be a ToolSpec, got {type(self.tool).__name__}")
+        v.real("error_bound", self.error_bound, low=0.0, high=0.05)
+        v.real("height_error", self.height_error, low=0.0, high=0.02)
+        v.real("substrate_error", self.substrate_error, low=0.0, high=0.05)
 
     @property
     def corner(self) -> np.ndarray:
@@ -64,8 +82,8 @@ class Knowledge:
         return h / np.linalg.norm(h)
 
     def depth(self, p: np.ndarray) -> float:
-        """How far the point p is below the estimated head plane, m (the estimate's error is in
-        the plane, so the plane's height is known)."""
+        """How far the point p is below the *estimated* head plane, m (uncertain by
+        ``height_error``: skills measure the plane by touch, see the mounting skill)."""
         return float((self.head_estimate - p) @ self.axis)
 
 
@@ -86,7 +104,8 @@ class Recorder:
 
     Signals (every ``decimation`` ticks): time, the compensated wrench in {w} about the control
     point (``wrench``), the control point's position (``tip``), joint angles (``q``), the screw's
-    true pose (``screw_pos``, ``screw_quat``: scoring only) and the phase index (``phase``).
+    true pose (``screw_pos``, ``screw_quat``) and the control point's true position
+    (``tip_true``) -- those two for scoring only -- and the phase index (``phase``).
     """
 
     runner: object
@@ -162,4 +181,4 @@ class Recorder:
         lg = C.Log(data)
         return {"time": lg.time, "wrench": lg.F_ext_P_W, "tip": lg.p_WP, "q": lg.q,
                 "quat": lg.quat_WP, "screw_pos": lg.data[:, 41:44], "screw_quat": lg.data[:, 44:48],
-                "phase": phase}
+                "tip_true": lg.p_WP_true, "phase": phase}

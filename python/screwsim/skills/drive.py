@@ -85,7 +85,10 @@ class DriveParams:
             inside the thread model's 761 N).
         tighten_speed: rotation speed from snug to the target torque (rad/s).
         fine_timestep: physics step for seating and the final tightening (s).
-        fine_gap: refine the step when the head is this close to the substrate (m).
+        fine_gap: refine the step when the head seems this close to the substrate (m). The
+            substrate's plane is known to ``Driver.substrate_error`` only (half a pitch of
+            premount gap once the head's top is touched), so the head may be seated before the
+            step is refined: the snug torque refines it then.
         max_strokes: give up after this many strokes (a jammed screw).
         land_speed: speed of the blade's last millimetre onto the slot floor (m/s).
         locate_angle, locate_speed: the slow turn that finds the screw's axis (rad, rad/s).
@@ -198,6 +201,9 @@ class Driver:
         self._learnt_yaw = 0.0
         self._learnt_shift = np.zeros(3)
         self._return = None
+        # the head's top as touched (the blade on the slot floor) minus the estimate's, m
+        self._top_correction = 0.0
+        self._top_measured = False
 
     def _phase(self, **kw) -> C.Phase:
         """A phase in {h} with decoupled force axes: the axial force servo's free travel (the
@@ -205,13 +211,19 @@ class Driver:
         return C.Phase(frame=self.h, decouple_force_axes=True, **kw)
 
     def press(self, duration: float = 0.3) -> None:
-        """Press the blade onto the slot floor with the axial force, holding the pose."""
+        """Press the blade onto the slot floor with the axial force, holding the pose. The
+        first press measures the head's top (slot_depth above the blade's tip) and with it
+        where the substrate is (:attr:`substrate_point`)."""
         p = self.p
         self.rec.run(self._phase(modes=("position",) * 2 + ("force",) + ("position",) * 3,
                                  force=(0, 0, p.axial_force, 0, 0, 0), force_ramp=0.1,
                                  force_gains=p.engage_force_gains, duration=duration,
                                  label="press"),
                      control_point=self.cp)
+        if not self._top_measured:
+            top = float(self.rec.position @ self.n) + self.kn.screw.slot_depth
+            self._top_correction = top - float(self.kn.head_estimate @ self.n)
+            self._top_measured = True
 
     def note(self, what: str) -> None:
         self.out.events.append((self.rec.phases[-1].name if self.rec.phases else "", what))
@@ -220,16 +232,27 @@ class Driver:
     def head_gap(self) -> float:
         """How far the head's underside is above the substrate, from the blade's depth: the
         blade sits on the slot floor, slot_depth below the head's top, and the head seats
-        head_height above the substrate (the substrate's plane is known)."""
+        head_height above the substrate (whose plane is known to ``substrate_error``)."""
         sc = self.kn.screw
         tip_height = (self.rec.position - self.substrate_point) @ self.n
         return tip_height - (sc.head_height - sc.slot_depth)
 
     @property
     def substrate_point(self) -> np.ndarray:
+        """A point of the substrate's plane: the drawing's, placed from the head's top as the
+        first press on the slot floor measured it (see :meth:`press`), else from the
+        estimate."""
         if self.kn.substrate is None:
             raise ValueError("the driving skill needs Knowledge.substrate (the part's plane)")
-        return self.kn.substrate
+        return self.kn.substrate + self._top_correction * self.n
+
+    @property
+    def substrate_error(self) -> float:
+        """How far off the substrate's plane may be (m): the premount gap's spread once the
+        head's top has been touched, else the estimate's height error too."""
+        if self._top_measured:
+            return max(self.kn.substrate_error - self.kn.height_error, 0.0)
+        return self.kn.substrate_error
 
     def q7(self) -> float:
         return float(self.rec.last.log.q[-1, 6])
@@ -551,8 +574,8 @@ class Driver:
         if not self.fine:
             self.rec.runner.set_timestep(self.p.fine_timestep)
             self.fine = True
-            self.note(f"head {self.head_gap() * 1e3:.2f} mm from seating: physics step "
-                      f"{self.p.fine_timestep * 1e3:g} ms")
+            self.note(f"head {self.head_gap() * 1e3:.2f} +- {self.substrate_error * 1e3:.2f} "
+                      f"mm from seating: physics step {self.p.fine_timestep * 1e3:g} ms")
 
     def tighten(self) -> None:
         """From snug to the target torque, slowly, with the ratchet if the wrist runs out."""

@@ -1,33 +1,48 @@
 """Mounting the screwdriver on the screw (paper II): touchdown, drive search, insertion.
 
-From force/torque signals and the arm's own kinematics only (see :mod:`.base`).
+From force/torque signals and the arm's own kinematics only (see :mod:`.base`): the robot is
+told a camera's estimate of the head centre (off by millimetres in all three axes) and the
+part's drawing; it finds the head's plane and its centre by touch.
 
 Sequence (each step is one or a few C++ phases, 1 kHz hybrid control, :mod:`screwsim.control`):
 
 1. **Touchdown** (II-A). The blade is tilted by eta about its body y axis, so its leading corner
    (the paper's tip point c) is the lowest point. Fast descent to ``creep_height`` above the
-   head plane at the estimated centre, then a slow creep (the first impact is the arm's
-   momentum: ~7 N per mm/s against a 1 ms contact) until the contact force exceeds
-   ``contact_force``; then the normal force is servoed at ``normal_force`` (II-B.1's hybrid
-   position/force law, which also softens the contact as the paper's impedance does).
-2. **Drive search** (II-B). If the corner came to rest more than ``in_slot_depth`` below the head
-   plane, it is already in the drive (the usual case when the estimate's error is below half
-   the slot width). Else the tip slides along up to four directions with the corner leading:
-   d, -d (the tilt flipped, so the other corner leads: no wrist turn), and the two
-   perpendicular ones. Edges are found from the force: sliding, friction leans the contact
-   force *against* the motion; at an edge the blade's sloping bottom edge rests on the edge
-   and the force leans *forward* (by about eta + atan(mu)); a corner dropping into the drive is
-   seen by the arm's kinematics too. A virtual fence (II-B.2: impedance on the translations of
-   the contact frame) then stops the tip. **Edge discrimination** (II-B.3): the tip creeps on
-   along its edge; a drive edge is followed within ``probe_distance`` by the drive's far wall,
-   which leans the force strongly *backward*; the head's rim is not.
+   highest the head's top may be (the estimate's height plus its error bound), then a slow
+   creep (the first impact is the arm's momentum: ~7 N per mm/s against a 1 ms contact) until
+   the contact force exceeds ``contact_force``; then the normal force is servoed at
+   ``normal_force`` (II-B.1's hybrid position/force law, which also softens the contact as the
+   paper's impedance does). Where the corner rests on the flat top, its height *is* the head
+   plane: every later depth is measured from it, never from the estimate's height. No contact
+   down to below the lowest the slot's floor may be: the tool is off the head (step 2').
+2. **Drive search** (II-B). If the corner came to rest wedged in the drive (the contact force
+   leans sideways), or deep below the head plane, it is already in the drive. Else the tip
+   slides with the corner leading: along d and -d from the touchdown point (the tilt flipped,
+   so the other corner leads: no wrist turn), then through the best estimate of the head's
+   centre. Edges are found from the force: sliding, friction leans the contact force *against*
+   the motion; at an edge the blade's sloping bottom edge rests on the edge and the force
+   leans *forward* (by about eta + atan(mu)); a corner dropping into the drive is seen by the
+   arm's kinematics too. A virtual fence (II-B.2: impedance on the translations of the
+   contact frame) then stops the tip. **Edge discrimination** (II-B.3): the tip creeps on
+   along its edge; a drive edge is followed within ``probe_distance`` by the drive's far
+   wall, which leans the force strongly *backward*; the head's rim is not. An edge well inside
+   every head the contacts allow is a drive edge whatever the probe says.
+   **Localization** (:mod:`.localize`): every rim found, every touch on the top and every
+   touch that met nothing is evidence of where the head's centre is; the passes after the
+   first two go through the best centre, which a drive (a slot across the whole head) always
+   crosses.
+2'. **Off the head**: touch probes (lift, move, touch down) at the points the localizer says
+   are most likely on the head, until one lands on it; then step 2.
 3. **Insertion** (II-C). The corner rests in the slot against a wall, so the horizontal contact
    force is along the wall's normal: that gives the drive's direction. Rotation 1 about the
    head normal through the tip point turns the blade into the drive and it drops to the slot
-   floor; the tip slides along the slot to the head boundary (the floor ends, the corner
-   drops) and centres the blade from the known head radius; rotation 2 aligns the tool axis
-   with the screw axis; rotation 3 about the tool axis, in the tightening sense, until an axial
-   torque is sensed (the blade is against both walls and turning the screw).
+   floor (a loose screw turns with a blade that rotates far from its axis: then the search
+   goes on through the localized centre); the blade slides along the slot to the head
+   boundary (the floor ends, the corner drops: one more rim point) and back by the known head
+   radius to centre it; rotation 2 aligns the tool axis with the screw axis, holding the
+   contact force;
+   rotation 3 about the tool axis, in the tightening sense, until an axial torque is sensed
+   (the blade is against both walls and turning the screw).
 """
 
 from __future__ import annotations
@@ -41,6 +56,7 @@ from .. import _validate as v
 from .. import control as C
 from .._native import core as _core
 from .base import JOINT7_LIMIT, Knowledge, Recorder, SkillAbort
+from .localize import HeadLocalizer
 
 PFP = ("position", "position", "force", "position", "position", "position")
 
@@ -52,11 +68,14 @@ class MountParams:
     Attributes:
         tilt: eta, the blade's tilt about its y axis (rad); paper pi/10.
         approach_speed: descent speed down to ``creep_height`` (m/s).
-        creep_height: height above the head plane where the creep starts (m).
+        creep_height: height above the highest possible head plane where the creep starts (m).
         creep_speed: touchdown speed (m/s): the first impact is ~7 N per mm/s.
         contact_force: contact is declared above this normal force (N).
         normal_force: normal force held while sliding and inserting (N); paper 1 N.
         slide_speed: sliding speed of the search (m/s).
+        probe_speed: speed of the creep on along an edge (m/s).
+        move_speed: speed of the free moves between passes: lifts and repositioning (m/s).
+        reorient_speed: speed of the wrist's turns between passes (rad/s).
         in_slot_depth: the corner is in the drive when it rests this far below the head plane
             (m). The tilted blade wedges ~1 mm deep into a 2 mm slot; 0.25 mm is well above the
             contact's penetration (~0.01 mm) and well below the wedge.
@@ -77,7 +96,11 @@ class MountParams:
             0.01 N m is never reached; 0.5 mN m is well above the free rotation's torque.
         seat_rotation: at most this much rotation 3 (rad): the blade needs about
             asin((slot width - blade thickness) / blade width) to touch both walls.
-        max_passes: search passes at most (1..4).
+        max_passes: sliding passes of the search at most (1..8): two from the touchdown point
+            (along d and -d), the rest through the localized centre.
+        max_probes: touch probes at most when the touchdown meets no head (0..40).
+        estimate_error: the largest in-plane error of the head-centre estimate the skill plans
+            for (m); None (default): the bound the robot is told (``Knowledge.error_bound``).
         seat_force: axial force pressing the seated blade at the end (N): the driving force
             (paper 5 N).
         rotate_compliance: stiffness across the blade during rotation 1 (N/m): soft enough for
@@ -85,10 +108,8 @@ class MountParams:
             the tip point where it is.
         seat_hold_torque: tightening torque held against the slot walls meanwhile (N m), below
             the ~4 mN m that turns the screw under ``seat_force``.
-        estimate_error: the largest error of the head-centre estimate the skill plans for (m)
-            (the error bound of whatever gave the estimate): it bounds the sliding distance, and
-            an edge found farther than head radius - estimate_error - 0.5 mm from the
-            touchdown point is the head's rim.
+        hop_clearance: the corner moves between touch probes this far above the highest the
+            head's top may be (m).
     """
 
     tilt: float = math.pi / 10
@@ -98,6 +119,9 @@ class MountParams:
     contact_force: float = 0.3
     normal_force: float = 1.0
     slide_speed: float = 5.0e-3
+    probe_speed: float = 2.5e-3
+    move_speed: float = 0.01
+    reorient_speed: float = 1.0
     in_slot_depth: float = 0.25e-3
     deep_in_slot: float = 0.8e-3
     wedge_lean: float = 0.2
@@ -109,11 +133,13 @@ class MountParams:
     seat_speed: float = 0.1
     seat_torque: float = 5.0e-4
     seat_rotation: float = 0.15
-    max_passes: int = 4
-    estimate_error: float = 1.0e-3
+    max_passes: int = 6
+    max_probes: int = 16
+    estimate_error: float | None = None
     seat_force: float = 5.0
     rotate_compliance: float = 1000.0
     seat_hold_torque: float = 1.5e-3
+    hop_clearance: float = 1.0e-3
 
     def __post_init__(self):
         v.real("tilt", self.tilt, low=0.02, high=math.pi / 4)
@@ -121,12 +147,15 @@ class MountParams:
                      "deep_in_slot", "wedge_lean",
                      "normal_force", "slide_speed", "in_slot_depth", "probe_distance",
                      "rim_drop", "rotate_speed", "seat_speed", "seat_torque", "seat_rotation",
-                     "seat_force", "seat_hold_torque", "rotate_compliance"):
+                     "seat_force", "seat_hold_torque", "rotate_compliance",
+                     "hop_clearance", "probe_speed", "move_speed", "reorient_speed"):
             v.positive(name, getattr(self, name))
         v.real("edge_angle", self.edge_angle, low=0.0, low_open=True, high=1.0)
         v.real("far_wall_angle", self.far_wall_angle, low=0.0, low_open=True, high=1.5)
-        v.integer("max_passes", self.max_passes, low=1, high=4)
-        v.real("estimate_error", self.estimate_error, low=0.0, high=0.01)
+        v.integer("max_passes", self.max_passes, low=1, high=8)
+        v.integer("max_probes", self.max_probes, low=0, high=40)
+        if self.estimate_error is not None:
+            v.real("estimate_error", self.estimate_error, low=0.0, high=0.02)
 
 
 @dataclass
@@ -136,9 +165,15 @@ class MountOutcome:
     found: bool = False
     inserted: bool = False
     passes: int = 0
-    found_at: str = ""                 # "touchdown" or "pass k"
+    probes: int = 0                    # touch probes made to find the head (off it)
+    found_at: str = ""                 # "touchdown", "pass k", "probe k" ...
     slot_direction: np.ndarray = field(default_factory=lambda: np.zeros(3))
     mount_time: float = 0.0            # simulated s from the first touchdown phase
+    found_time: float = float("nan")   # simulated s when the skill decided it was in the drive
+    head_top: float = float("nan")     # the head plane's height along the axis, by touch (m)
+    centre: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))  # localized, {w}
+    centre_spread: float = float("nan")  # the localization's uncertainty (m)
+    rim_points: int = 0
     events: list = field(default_factory=list)  # (phase, note) of the decisions taken
 
 
@@ -149,11 +184,25 @@ class Mounter:
     def __init__(self, rec: Recorder, kn: Knowledge, params: MountParams | None = None):
         self.rec, self.kn = rec, kn
         self.p = MountParams() if params is None else params
+        if not isinstance(self.p, MountParams):
+            raise TypeError(f"params must be a MountParams, got {type(self.p).__name__}")
         self.out = MountOutcome()
         self.n = kn.axis
         self.fn = (0.0, 0.0, self.p.normal_force, 0.0, 0.0, 0.0)
         c = kn.corner
         self.corners = {+1: c, -1: np.array([-c[0], c[1], c[2]])}
+        self.error_bound = kn.error_bound if self.p.estimate_error is None \
+            else self.p.estimate_error
+        # the head plane's height along n: None until touched (then depths are measured from
+        # it); until then the estimate's, uncertain by kn.height_error
+        self.top: float | None = None
+        self.loc = HeadLocalizer(estimate=kn.head_estimate, axis=kn.axis,
+                                 radius=kn.screw.head_radius,
+                                 error_bound=max(self.error_bound, 0.5e-3))
+        # how deep the tilted blade's corner can wedge in the drive: (w - t / cos eta) / tan eta
+        sc, tool = kn.screw, kn.tool
+        self.wedge_max = max(0.0, (sc.slot_width - tool.blade_thickness / math.cos(self.p.tilt))
+                             / math.tan(self.p.tilt))
 
     # -- helpers --------------------------------------------------------------------------
     def frame(self, d: np.ndarray, name: str = "c") -> C.TaskFrame:
@@ -163,8 +212,23 @@ class Mounter:
     def note(self, what: str) -> None:
         self.out.events.append((self.rec.phases[-1].name if self.rec.phases else "", what))
 
-    def depth(self) -> float:
-        return self.kn.depth(self.rec.position)
+    def plane(self) -> float:
+        """The head plane's height along n: as touched, else the estimate's."""
+        return float(self.kn.head_estimate @ self.n) if self.top is None else self.top
+
+    def depth(self, p: np.ndarray | None = None) -> float:
+        """How far the control point (or p) is below the head plane (m): the touched plane,
+        or the estimate's while none has been touched."""
+        p = self.rec.position if p is None else p
+        return self.plane() - float(p @ self.n)
+
+    def set_top(self, height: float, how: str) -> None:
+        """The head plane is at ``height`` along n (measured by touch)."""
+        if self.top is None:
+            self.top = float(height)
+            self.out.head_top = self.top
+            self.note(f"head plane by {how}: {(self.top - self.kn.head_estimate @ self.n) * 1e3:+.2f}"
+                      " mm from the estimate's")
 
     def rotate(self, frame: C.TaskFrame, axis_W: np.ndarray, angle: float, *, label: str,
                modes=PFP, monitors=(), speed=None, control_point=None, **phase_kw):
@@ -179,32 +243,103 @@ class Mounter:
                                     label=label, **phase_kw), control_point=control_point)
 
     # -- 1. touchdown ---------------------------------------------------------------------
-    def touchdown(self, d: np.ndarray, corner: np.ndarray) -> None:
-        """Descend onto the head (the corner is above the plane), then hold the normal force."""
+    def touchdown(self, d: np.ndarray, corner: np.ndarray) -> bool:
+        """Descend onto the head (the corner is above the highest the plane may be), then hold
+        the normal force. False if nothing was met down to below the lowest the slot's floor
+        may be (the tool is off the head; it is left there, not pressing)."""
         p, f = self.p, self.frame(d)
         self.rec.runner.control_point = corner
-        height = -self.kn.depth(self._corner_now(corner))
+        spread = self.kn.height_error if self.top is None else 0.0
+        height = float(self._corner_now(corner) @ self.n) - (self.plane() + spread)
         fast = height - p.creep_height
         if fast > 1e-4:
             blend = min(0.05, 0.5 * fast / p.approach_speed)
             self.rec.run(C.Phase(frame=f, motion=C.Motion.line(
                 direction=(0, 0, 1), distance=fast, speed=p.approach_speed, blend=blend),
                 duration=fast / p.approach_speed + 0.1, label="descend"))
-        reach = min(height, p.creep_height) + self.kn.screw.slot_depth + 1e-3
+        reach = min(height, p.creep_height) + 2 * spread + self.kn.screw.slot_depth + 0.5e-3
         r = self.rec.run(C.Phase(
             frame=f, monitors=(C.wrench_above(2, p.contact_force, label="contact"),),
             motion=C.Motion.line(direction=(0, 0, 1), distance=reach, speed=p.creep_speed,
                                  blend=0.02),
             duration=reach / p.creep_speed + 0.05, label="touchdown"))
         if r.outcome.label != "contact":
-            raise SkillAbort("missed_head", "no contact within reach of the estimated head plane")
+            return False
         self.rec.run(C.Phase(frame=f, modes=PFP, force=self.fn, force_ramp=0.05, duration=0.15,
                              label="settle"))
+        return True
 
     def _corner_now(self, corner: np.ndarray) -> np.ndarray:
         R = self.rec.rotation
         tip = self.rec.position - R @ self.rec.runner.control_point
         return tip + R @ corner
+
+    def lean(self) -> float:
+        """The horizontal part of the contact force over its normal part (last 20 ticks)."""
+        F = self.rec.mean_wrench(20)[:3]
+        fn = F @ self.n
+        return float(np.linalg.norm(F - fn * self.n) / max(fn, 1e-9))
+
+    def in_drive(self, where: str) -> bool:
+        """Is the corner, at rest under the normal force, in the drive? It is below the head
+        plane there, wedged between the drive's edges, so the contact force leans sideways
+        (horizontal part >= ``wedge_lean`` of the normal force). On the flat top the force is
+        upright; the top itself may sit a few tenths of a mm low (the screw's free play and its
+        tilt when pressed off its axis), so depth alone is not enough unless it is deep.
+
+        Before the head plane has been touched, depth is known only to the estimate's height
+        error: a lean says wedged, a rest well below any plane the estimate allows says on the
+        slot's floor; else this is the flat top, and its height becomes the head plane."""
+        p = self.p
+        lean = self.lean()
+        depth = self.depth()
+        if self.top is None:
+            if depth > self.kn.height_error + p.deep_in_slot and lean <= p.wedge_lean:
+                # upright, well below any plane the estimate allows: on the slot's floor
+                self.set_top(float(self.rec.position @ self.n) + self.kn.screw.slot_depth,
+                             "the slot's floor")
+                self._found(where, f"{depth * 1e3:.2f} mm below the estimated plane, upright: "
+                            "on the slot's floor")
+                return True
+            d = self.corner_direction()
+            F = self.rec.mean_wrench(20)[:3]
+            Fh = F - (F @ self.n) * self.n
+            forward = float(Fh @ d) / max(float(np.linalg.norm(Fh)), 1e-9)
+            if lean > p.wedge_lean and forward < math.cos(math.radians(30.0)):
+                self._found(where, f"force lean {lean:.2f} across the blade, {depth * 1e3:.2f} "
+                            "mm below the estimated plane: wedged in the drive")
+                return True
+            if lean > p.wedge_lean:
+                # the force leans forward along the blade: wedged in a drive that crosses it
+                # squarely, or the blade's edge on the rim with the corner past it, which the
+                # depth cannot tell apart before the plane is known. Back off along the blade
+                # onto the flat top and measure the plane there; the search's first pass then
+                # finds this edge again and tells which it is
+                self.note(f"touch leaning forward ({lean:.2f}): back onto the top to measure "
+                          "its plane")
+                self._slide_to(self.rec.position - 1.5e-3 * d, d)
+            self.set_top(float(self.rec.position @ self.n), "touch")
+            self.loc.add_inside(self.rec.position)
+            return False
+        sc = self.kn.screw
+        if depth > sc.slot_depth + 0.4e-3 or (depth > sc.slot_depth - 0.6e-3 and lean > 1.0):
+            # below the slot's floor, or at its depth but pushed sideways: the corner is off
+            # the head, the blade on its rim
+            self.note(f"corner {depth * 1e3:.2f} mm below the head plane, force lean "
+                      f"{lean:.2f}: off the head")
+            self.loc.add_outside(self.rec.position)
+            return False
+        if depth > p.deep_in_slot or (depth > p.in_slot_depth and lean > p.wedge_lean):
+            self._found(where, f"corner {depth * 1e3:.2f} mm below the head plane, force lean "
+                        f"{lean:.2f}: in the drive")
+            return True
+        self.loc.add_inside(self.rec.position)
+        return False
+
+    def _found(self, where: str, why: str) -> None:
+        self.out.found, self.out.found_at = True, where
+        self.out.found_time = self.rec.time
+        self.note(why)
 
     # -- 2. search ------------------------------------------------------------------------
     def pass_pose(self, d: np.ndarray, side: int) -> np.ndarray:
@@ -217,35 +352,44 @@ class Mounter:
         yaw = math.atan2(-x[1], -x[0])     # tool_down(yaw=0) has its x along world -x
         return tool_down(yaw=yaw, tilt=side * self.p.tilt)
 
-    def reposition(self, d: np.ndarray, side: int, above: np.ndarray) -> None:
-        """Lift off, turn the tool for a pass along d (its ``side`` corner leading), move that
-        corner back above the touchdown point ``above`` and touch down again."""
+    def lift(self, d: np.ndarray, height: float = 1e-3) -> None:
+        """Lift the tool by ``height`` (m) along n, orientation held."""
+        self.rec.run(C.Phase(frame=self.frame(d), motion=C.Motion.line(
+            direction=(0, 0, -1), distance=height, speed=self.p.move_speed,
+            blend=min(0.03, 0.5 * height / self.p.move_speed)),
+            duration=height / self.p.move_speed + 0.1, label="lift"))
+
+    def reposition(self, d: np.ndarray, side: int, above: np.ndarray, *,
+                   clearance: float = 1e-3) -> bool:
+        """Lift off (by 1 mm, and at least to ``clearance`` above the head plane), turn the tool
+        for a pass along d (its ``side`` corner leading), move that corner above the point
+        ``above`` ({w}; ``clearance`` above the head plane) and touch down again. False if that
+        touchdown met no head."""
         f = self.frame(d)
-        self.rec.run(C.Phase(frame=f, motion=C.Motion.line(direction=(0, 0, -1), distance=1e-3,
-                                                           speed=0.01, blend=0.03),
-                             duration=0.2, label="lift"))
+        self.lift(d, max(1e-3, self.plane() + clearance - float(self.rec.position @ self.n)))
         corner = self.corners[side]
         R_now = self.rec.rotation
         rv = _core.rotation_log(self.pass_pose(d, side) @ R_now.T)
         ang = float(np.linalg.norm(rv))
         if ang > 1e-6:
-            self.rotate(f, rv / ang, ang, label="reorient", modes=("position",) * 6, speed=1.0,
+            self.rotate(f, rv / ang, ang, label="reorient", modes=("position",) * 6,
+                        speed=self.p.reorient_speed,
                         control_point=corner)
         else:
             self.rec.runner.control_point = corner
         here = self.rec.position
-        goal = above + 1e-3 * self.n
+        goal = above - (above @ self.n) * self.n + (self.plane() + clearance) * self.n
         step = goal - here
         dist = float(np.linalg.norm(step))
         if dist > 1e-5:
             self.rec.run(C.Phase(frame=f, motion=C.Motion.line(
-                direction=f.R_WF.T @ step, distance=dist, speed=0.01,
-                blend=min(0.05, dist / 0.01)),
-                duration=dist / 0.01 + 0.25, label="move"))
+                direction=f.R_WF.T @ step, distance=dist, speed=self.p.move_speed,
+                blend=min(0.05, 0.5 * dist / self.p.move_speed)),
+                duration=dist / self.p.move_speed + 0.25, label="move"))
         # settle on the pose with fresh integrals (the move's tracking lag would carry over)
         self.rec.run(C.Phase(frame=f, motion=C.Motion.hold(), duration=0.2, label="hold",
                              reset_integrals=True))
-        self.touchdown(d, corner)
+        return self.touchdown(d, corner)
 
     def slide(self, d: np.ndarray, distance: float):
         """Slide along d with the corner leading until an edge, a drop or contact loss."""
@@ -253,16 +397,36 @@ class Mounter:
         edge = _core.ForceTiltMonitor(label="edge", toward=d, angle=p.edge_angle)
         drop = _core.TravelMonitor(label="drop", direction=-self.n, distance=p.in_slot_depth)
         lost = _core.ContactLossMonitor(label="contact_lost", threshold=0.2 * p.normal_force)
-        return self.rec.run(C.Phase(frame=self.frame(d), modes=PFP, force=self.fn,
-                                    motion=C.Motion.line(direction=(1, 0, 0), distance=distance,
-                                                         speed=p.slide_speed, blend=0.03),
-                                    monitors=(edge, drop, lost),
-                                    duration=distance / p.slide_speed + 0.1, label="slide"))
+        r = self.rec.run(C.Phase(frame=self.frame(d), modes=PFP, force=self.fn,
+                                 motion=C.Motion.line(direction=(1, 0, 0), distance=distance,
+                                                      speed=p.slide_speed, blend=0.03),
+                                 monitors=(edge, drop, lost),
+                                 duration=distance / p.slide_speed + 0.1, label="slide"))
+        self._track_plane(r.log)
+        return r
+
+    def _track_plane(self, log) -> None:
+        """The corner slid pressed on the head: it can rest below the top face (in a drive, or
+        where the first touch wedged it without leaning), never above it. If it rose more than
+        0.1 mm above the head plane while pressing, the plane was touched too low: raise it."""
+        if self.top is None or not len(log):
+            return
+        pressing = (log.F_ext_P_W[:, :3] @ self.n) > 0.5 * self.p.normal_force
+        if not pressing.any():
+            return
+        high = float((log.p_WP[pressing] @ self.n).max())
+        if high > self.top + 0.1e-3:
+            self.note(f"the corner slid {(high - self.top) * 1e3:.2f} mm above the head plane: "
+                      "the plane raised to it")
+            self.top = high
+            self.out.head_top = high
 
     def recontact(self, d: np.ndarray) -> None:
         p = self.p
         reach = self.kn.screw.slot_depth + 1e-3
         r = self.rec.run(C.Phase(frame=self.frame(d), modes=PFP, force=self.fn,
+                                 motion=C.Motion.line(direction=(0, 0, 1), distance=reach,
+                                                      speed=0.005, blend=0.02),
                                  monitors=(C.wrench_above(2, 0.5 * p.normal_force,
                                                           label="contact", hold_ticks=5),),
                                  duration=0.3, label="recontact"))
@@ -291,7 +455,8 @@ class Mounter:
         modes = ("position", "position", "force", "position", "position", "position")
         self.rec.run(C.Phase(frame=f, modes=modes, force=self.fn,
                              motion=C.Motion.line(direction=(u[0], u[1], 0.0), distance=dist,
-                                                  speed=p.slide_speed / 2, blend=0.03),
+                                                  speed=p.slide_speed / 2,
+                                                  blend=min(0.03, dist / p.slide_speed)),
                              duration=dist / (p.slide_speed / 2) + 0.1, label="back"))
 
     def probe(self, d: np.ndarray):
@@ -305,84 +470,190 @@ class Mounter:
         return self.rec.run(C.Phase(frame=self.frame(d), modes=modes, force=self.fn,
                                     motion=C.Motion.line(direction=(1, 0, 0),
                                                          distance=p.probe_distance,
-                                                         speed=p.slide_speed / 2, blend=0.03),
+                                                         speed=p.probe_speed, blend=0.03),
                                     monitors=(wall, deep),
-                                    duration=p.probe_distance / (p.slide_speed / 2) + 0.1,
+                                    duration=p.probe_distance / p.probe_speed + 0.1,
                                     label="probe"))
 
-    def in_drive(self, where: str) -> bool:
-        """Is the corner, at rest under the normal force, in the drive? It is below the head
-        plane there, wedged between the drive's edges, so the contact force leans sideways
-        (horizontal part >= ``wedge_lean`` of the normal force). On the flat top the force is
-        upright; the top itself may sit a few tenths of a mm low (the screw's free play and its
-        tilt when pressed off its axis), so depth alone is not enough unless it is deep."""
-        p = self.p
-        F = self.rec.mean_wrench(20)[:3]
-        fn = F @ self.n
-        lean = np.linalg.norm(F - fn * self.n) / max(fn, 1e-9)
-        depth = self.depth()
-        if depth > p.deep_in_slot or (depth > p.in_slot_depth and lean > p.wedge_lean):
-            self.out.found, self.out.found_at = True, where
-            self.note(f"corner {depth * 1e3:.2f} mm below the head plane, force lean "
-                      f"{lean:.2f}: in the drive")
+    def edge_point(self, d: np.ndarray) -> np.ndarray:
+        """Where the edge under the tip is ({w}, in the head plane): the blade's sloping bottom
+        edge rests on it, depth / tan(eta) behind the corner along d."""
+        p = self.rec.position
+        back = max(self.depth(p), 0.0) / math.tan(self.p.tilt)
+        q = p - back * d
+        return q + (self.plane() - q @ self.n) * self.n
+
+    def _plan(self, k: int, d0: np.ndarray, start: np.ndarray):
+        """Pass k's (start point {w}, direction, leading corner): the first two from the
+        touchdown point along d0 and -d0; the rest through the localized centre, along the
+        perpendicular first, starting as far before it as is surely on the head (<= 4 mm)."""
+        if k == 0:
+            return start, d0, +1
+        if k == 1:
+            return start, -d0, -1
+        d1 = np.cross(self.n, d0)
+        dirs = [d1, d0, (d0 + d1) / math.sqrt(2), (d1 - d0) / math.sqrt(2)]
+        u = dirs[(k - 2) % len(dirs)]
+        loc = self.loc
+        u2 = loc.direction_to_plane(u)
+        # through the middle of the plausible centres (two rims on a chord leave two mirror
+        # images, and a line through their middle along u crosses both), starting as far
+        # before it as is on every plausible head with 1 mm to spare; failing that, where the
+        # worst plausible head has the most margin
+        c2 = loc.plausible().mean(axis=0)
+        tries = [c2 - a * u2 for a in np.arange(4.0e-3, -4.0e-3 - 1e-9, -0.5e-3)]
+        margins = [loc.inside_margin(q) for q in tries]
+        ok = [i for i, m in enumerate(margins) if m >= 1.0e-3]
+        s2 = tries[ok[0]] if ok else tries[int(np.argmax(margins))]
+        # the corner that leads along u with the wrist's yaw nearer the start's (within
+        # +-90 deg of it): the passes then leave joint 7 its room for rotation 1
+        side = +1 if u @ d0 >= 0 else -1
+        return loc.to_world(s2, start), u, side
+
+    def _slide_reach(self, start: np.ndarray, d: np.ndarray) -> float:
+        """How far a slide from ``start`` along d may go before every plausible head's rim is
+        passed, plus 1 mm (m)."""
+        loc = self.loc
+        s2, u2 = loc.to_plane(start), loc.direction_to_plane(d)
+        P = loc.plausible()
+        rel = P - s2
+        along = rel @ u2
+        across2 = np.maximum((rel**2).sum(axis=1) - along**2, 0.0)
+        R = self.kn.screw.head_radius
+        exit_ = along + np.sqrt(np.maximum(R * R - across2, 0.0))
+        return float(np.clip(exit_.max(), 1e-3, 2 * R + 1e-3) + 1e-3)
+
+    def search(self, d0: np.ndarray, start: np.ndarray, where: str = "touchdown") -> None:
+        """Passes until the blade is down in the drive (see the module). The tool is already
+        posed for the first pass at the touchdown point ``start``. Each time the corner is
+        found in the drive, rotation 1 tries to drop the blade in (:meth:`drop_in`); if it
+        cannot (a loose screw turns along with a blade that rotates far from its axis), the
+        search goes on through the localized centre."""
+        p, kn, loc = self.p, self.kn, self.loc
+        if self.in_drive(where) and self.drop_in():
+            return
+        for k in range(p.max_passes):
+            self.out.passes = k + 1
+            here, d, side = self._plan(k, d0, start)
+            if k > 0 or self.out.found:
+                if not self.reposition(d, side, here):
+                    self.note(f"pass {k + 1}: no head where the contacts put it")
+                    loc.add_outside(self.rec.position)
+                    continue
+                if self.in_drive(f"pass {k + 1} touchdown"):
+                    if self.drop_in():
+                        return
+                    continue
+                if self.depth() > self.kn.screw.slot_depth - 0.6e-3:
+                    continue  # off the head (in_drive said so): no pass from here
+            if self._pass(k, d) and self.drop_in():
+                return
+        raise SkillAbort("no_drop" if self.out.found else "search_exhausted",
+                         f"no drive the blade dropped into after {p.max_passes} passes")
+
+    def _pass(self, k: int, d: np.ndarray) -> bool:
+        """Pass k: slide along d from where the corner rests, to an edge, and tell the drive
+        from the rim (paper II-B.1-3). True if the corner is in the drive at the end; a rim
+        found is evidence for the localizer."""
+        p, kn, loc = self.p, self.kn, self.loc
+        floor = kn.screw.slot_depth - 0.6e-3
+        where = f"pass {k + 1}"
+        r = self.slide(d, self._slide_reach(self.rec.position, d))
+        label = r.outcome.label
+        if label == "duration":
+            self.note(f"{where}: no edge")
+            loc.add_inside(self.rec.position)
+            return False
+        if label == "contact_lost":
+            # the surface fell away under the tip (into the drive, or over the rim): press
+            # down again; no contact at all means the tip left the head
+            self.recontact(d)
+        self.fence(d)
+        if self.depth() > floor:
+            # the blade fell all the way in: it was lined up with the drive
+            self._found(where, f"{where}: the blade fell into the drive")
+            return True
+        edge = self.edge_point(d)
+        r = self.probe(d)
+        deep = r.outcome.label == "deep"
+        if deep:
+            # past the rim the corner keeps sinking as the blade pivots on the rim; in a drive
+            # it either meets the far wall or falls to the floor: press on and see which
+            self.fence(d)
+            deep = self.sound(d)
+        if r.outcome.label == "far_wall" or self.depth() > floor:
+            self._found(where, f"{where}: drive edge (far wall or floor after the edge)")
+            return True
+        if r.outcome.label == "duration" and self.depth() > p.in_slot_depth:
+            # neither a far wall nor sinking past the rim, and still below the head plane: the
+            # corner ran on along the drive (a crossing at a flat angle, or a loose screw
+            # turned by the corner's push until its drive lay along d), perhaps towards the
+            # rim: back half way to the edge, pressing (still in the drive)
+            deep_now = self.depth()
+            self._slide_to(edge, d, fraction=0.5)
+            self._found(where, f"{where}: the corner ran on along the drive "
+                        f"({deep_now * 1e3:.2f} mm below the head plane)")
+            return True
+        # no far wall, but an edge well inside every head the contacts allow cannot be the
+        # rim: it was the drive's, crossed at a flat angle, and the corner ran on along it
+        inside = loc.inside_margin(loc.to_plane(edge))
+        if inside > 1.5e-3 and not deep:
+            self._slide_to(edge, d, fraction=0.5)
+            self._found(where, f"{where}: an edge {inside * 1e3:.2f} mm inside every "
+                        "plausible head and no far wall: the drive's, crossed at a flat angle")
+            return True
+        loc.add_rim(edge)
+        self.out.rim_points += 1
+        self.note(f"{where}: head boundary (no far wall within the probe); centre spread now "
+                  f"{loc.spread() * 1e3:.2f} mm")
+        return False
+
+    def sound(self, d: np.ndarray) -> bool:
+        """The corner sank deeper than it wedges in a drive: is it past the rim? Pressed down
+        with the normal force, in a drive it comes to rest (on the slot's floor at the
+        deepest); past the rim the blade slides down the rim's edge and the corner keeps
+        sinking. True if it sank past the slot's floor (then it is stopped there)."""
+        p, sc = self.p, self.kn.screw
+        fall = _core.TravelMonitor(label="fell", direction=-self.n,
+                                   distance=max(1e-5, sc.slot_depth + 0.5e-3 - self.depth()))
+        r = self.rec.run(C.Phase(frame=self.frame(d), modes=PFP, force=self.fn, duration=0.25,
+                                 monitors=(fall,), label="sound"))
+        if r.outcome.label == "fell":
+            self.fence(d)
             return True
         return False
 
-    def search(self, d0: np.ndarray, start: np.ndarray, *, from_pose: bool = True) -> None:
-        """Up to four passes; returns when the corner is in the drive. ``from_pose``: the tool
-        is already posed for the first pass at the touchdown point."""
-        p, kn = self.p, self.kn
-        d1 = np.cross(self.n, d0)
-        passes = [(d0, +1), (-d0, -1), (d1, +1), (-d1, -1)][:p.max_passes]
-        reach = kn.screw.head_radius + p.estimate_error + 1e-3
-        floor = kn.screw.slot_depth - 0.6e-3
-        for k, (d, side) in enumerate(passes):
-            self.out.passes = k + 1
-            if k > 0 or not from_pose:
-                self.reposition(d, side, start)
-                if self.in_drive(f"pass {k + 1} touchdown"):
-                    return
-            r = self.slide(d, reach)
-            label = r.outcome.label
-            if label == "duration":
-                self.note(f"pass {k + 1}: no edge within {reach * 1e3:.1f} mm")
-                continue
-            if label == "contact_lost":
-                # the surface fell away under the tip (into the drive, or over the rim):
-                # press down again; no contact at all means the tip left the head
-                self.recontact(d)
-            self.fence(d)
-            if self.depth() > floor:
-                # the blade fell all the way in: it was lined up with the drive
-                self.out.found, self.out.found_at = True, f"pass {k + 1}"
-                self.note(f"pass {k + 1}: the blade fell into the drive")
+    def drop_in(self) -> bool:
+        """The corner is in the drive: rotation 1 drops the blade onto the slot's floor (or it
+        is there already). False if it did not."""
+        if self._on_floor():
+            return True
+        if self.rotation_1():
+            return True
+        self.note("rotation 1: no drop here")
+        return False
+
+    def find_head(self, d: np.ndarray) -> None:
+        """The touchdown met no head: touch probes where the localizer says a touch is most
+        likely to land on the head's top, until one does (then the tool rests there, pressed).
+        Each miss is evidence too (the head is not under that point)."""
+        p, loc = self.p, self.loc
+        R = self.kn.screw.head_radius
+        rise = self.kn.height_error + p.hop_clearance
+        for k in range(p.max_probes):
+            P = loc.plausible()
+            cand = P[:: max(1, len(P) // 600)]
+            sub = P[:: max(1, len(P) // 3000)]
+            dist = np.linalg.norm(cand[:, None, :] - sub[None, :, :], axis=2)
+            cover = (dist <= R - 1.5e-3).mean(axis=1)
+            q = cand[int(np.argmax(cover))]
+            self.out.probes = k + 1
+            self.note(f"probe {k + 1}: {float(cover.max()) * 100:.0f} % of the plausible heads "
+                      "under it")
+            if self.reposition(d, +1, loc.to_world(q), clearance=rise):
                 return
-            edge = self.rec.position - start
-            r = self.probe(d)
-            if r.outcome.label == "deep":
-                # past the rim the corner keeps sinking as the blade pivots on the rim; in a
-                # drive it either meets the far wall or falls to the floor
-                self.fence(d)
-            if r.outcome.label == "far_wall" or self.depth() > floor:
-                self.note(f"pass {k + 1}: drive edge (far wall or floor after the edge)")
-                self.out.found, self.out.found_at = True, f"pass {k + 1}"
-                return
-            # no far wall, but an edge nearer the touchdown point than the head's radius less
-            # the estimate's error cannot be the rim (the head's centre is within that error
-            # of the estimate): it was the drive's, crossed at a flat angle, and the corner
-            # ran on along its wall
-            gone = float(np.linalg.norm(edge - (edge @ self.n) * self.n))
-            if gone < kn.screw.head_radius - p.estimate_error - 0.5e-3 \
-                    and r.outcome.label != "deep":
-                self.note(f"pass {k + 1}: an edge {gone * 1e3:.2f} mm from the touchdown point "
-                          "and no far wall: the drive's, crossed at a flat angle")
-                self.out.found, self.out.found_at = True, f"pass {k + 1}"
-                # the corner ran on along the drive's wall, perhaps to the rim: back half way
-                # towards the edge, pressing (still in the drive, away from the rim)
-                self._slide_to(start + edge, d, fraction=0.5)
-                return
-            self.note(f"pass {k + 1}: head boundary (no far wall within the probe)")
-        raise SkillAbort("search_exhausted", f"no drive after {len(passes)} passes")
+            loc.add_outside(self.rec.position)
+        raise SkillAbort("missed_head", f"no head under {p.max_probes} touch probes")
 
     # -- 3. insertion ---------------------------------------------------------------------
     def corner_direction(self) -> np.ndarray:
@@ -414,13 +685,14 @@ class Mounter:
         limit = math.pi / 2 + 0.1
         sweeps = self._sweeps(sign, limit)
         for k, angle in enumerate(sweeps):
-            drop = _core.TravelMonitor(label="dropped", direction=-n,
-                                       distance=max(1e-5, floor - self.depth()))
+            # down to the floor: from a known plane, by depth; before one is known, by how far
+            # the corner falls (it wedges at most wedge_max deep)
+            need = floor - self.depth() if self.top is not None else floor - self.wedge_max
+            drop = _core.TravelMonitor(label="dropped", direction=-n, distance=max(1e-5, need))
             r = self.rotate(f, n, angle, label="rotation_1", modes=modes, monitors=(drop,),
                             impedance=soft)
             if r.outcome.label == "dropped":
-                self.note(f"rotation 1: the blade dropped into the drive on sweep {k + 1}")
-                return True
+                return self._landed(k)
         # a corner against a wall, too near it for the blade to fit when lined up: the wall's
         # force points into the drive; once more, from half a millimetre that way
         if retry and np.linalg.norm(Fh) > 0.15 * p.normal_force:
@@ -428,6 +700,29 @@ class Mounter:
             self._slide_to(start + 0.5e-3 * Fh / np.linalg.norm(Fh), d)
             return self.rotation_1(retry=False)
         return False
+
+    def _landed(self, sweep: int) -> bool:
+        """After rotation 1's drop: let the blade come to rest on the slot's floor, pressed, and
+        check it is there: slot_depth below a touched head plane (to within 0.5 mm), not off
+        the head (the corner can slide off the rim as the blade turns). The floor gives the
+        head plane when none was touched yet. True if the blade is on the floor."""
+        sc = self.kn.screw
+        # off the head the blade slides down the rim and keeps falling: stop it
+        slack = 0.5e-3 + (self.kn.height_error if self.top is None else 0.0)
+        fall = _core.TravelMonitor(label="fell", direction=-self.n,
+                                   distance=max(1e-5, sc.slot_depth + slack - self.depth()))
+        self.rec.run(C.Phase(frame=self.frame(self.corner_direction()), modes=PFP,
+                             force=self.fn, duration=0.25, monitors=(fall,), label="land"))
+        depth = self.depth()
+        if self.top is None and abs(depth - sc.slot_depth) <= slack:
+            self.set_top(float(self.rec.position @ self.n) + sc.slot_depth, "the slot's floor")
+            depth = self.depth()
+        if abs(depth - sc.slot_depth) > slack:
+            self.note(f"rotation 1: dropped to {depth * 1e3:.2f} mm below the head plane, not "
+                      "onto the slot's floor")
+            return False
+        self.note(f"rotation 1: the blade dropped into the drive on sweep {sweep + 1}")
+        return True
 
     def _sweeps(self, sign: float, limit: float) -> tuple[float, ...]:
         """Rotation 1's sweeps about n: ``sign * limit`` first, then back through the start to
@@ -446,28 +741,36 @@ class Mounter:
         way = max(room, key=room.get)
         return (way * min(2 * limit, room[way]),)
 
+
+    def _on_floor(self) -> bool:
+        """Is the corner down on the slot's floor (a known plane, slot_depth below it)?"""
+        floor = self.kn.screw.slot_depth - 0.6e-3
+        return self.top is not None and self.depth() >= floor
+
     def insert(self) -> None:
-        p, kn, n = self.p, self.kn, self.n
-        floor = kn.screw.slot_depth - 0.6e-3  # the blade is down in the drive below this depth
-        if self.depth() < floor and not self.rotation_1():
-            raise SkillAbort("no_drop", "the blade did not drop into the drive")
+        p, kn, n, loc = self.p, self.kn, self.n, self.loc
+        if not self._on_floor():
+            raise SkillAbort("no_drop", "the blade is not down in the drive")
+        # the corner rests on the slot's floor: the head plane is slot_depth above it
+        self.set_top(float(self.rec.position @ n) + kn.screw.slot_depth, "the slot's floor")
         s_dir = self.corner_direction()
         self.out.slot_direction = s_dir
-        # to the head boundary along the drive, corner leading, then centre the blade
         f2 = self.frame(s_dir, name="slot")
-        reach = 2 * kn.screw.head_radius
         d_floor = self.depth()
-        # the floor ends at the head's rim: the corner drops below it (absolute depth: the
-        # head plane's height is known; the screw may sit up to ~0.3 mm low in its free play)
-        rim_depth = kn.screw.slot_depth + 0.3e-3 + p.rim_drop
-        rim = _core.TravelMonitor(label="rim", direction=-n,
-                                  distance=max(1e-5, rim_depth - d_floor))
         # in the drive the walls guide the blade: compliant across it and in yaw
         guided = dict(modes=("position", "impedance", "force", "position", "position",
                              "impedance"), force=self.fn,
                       impedance=C.ImpedanceGains(m_o=(10.0, 10.0, 10.0, 0.01, 0.01, 0.01),
                                                  k_d=(200.0, 200.0, 200.0, 0.2, 0.2, 0.2),
                                                  k_s=(p.rotate_compliance,) * 3 + (1.0,) * 3))
+        corner_x = abs(self.rec.runner.control_point[0])
+        # to the head boundary along the drive, corner leading, then centre the blade: the
+        # floor ends at the head's rim and the corner drops below it (the screw may sit up
+        # to ~0.3 mm low in its free play)
+        reach = 2 * kn.screw.head_radius
+        rim_depth = kn.screw.slot_depth + 0.3e-3 + p.rim_drop
+        rim = _core.TravelMonitor(label="rim", direction=-n,
+                                  distance=max(1e-5, rim_depth - d_floor))
         r = self.rec.run(C.Phase(frame=f2, **guided,
                                  motion=C.Motion.line(direction=(1, 0, 0), distance=reach,
                                                       speed=p.slide_speed, blend=0.03),
@@ -477,34 +780,33 @@ class Mounter:
             raise SkillAbort("no_boundary", "the end of the drive was not found")
         self.fence(s_dir, label="stop")
         floor_end = math.sqrt(kn.screw.head_radius**2 - (kn.screw.slot_width / 2) ** 2)
-        corner_x = abs(self.rec.runner.control_point[0])
         past = max(0.0, rim_depth - d_floor) / math.tan(p.tilt)
+        loc.add_rim(self.rec.position - past * s_dir)
         back = floor_end + past - corner_x * math.cos(p.tilt)
-        self.rec.run(C.Phase(frame=f2, **guided,
-                             motion=C.Motion.line(direction=(-1, 0, 0), distance=back,
-                                                  speed=p.slide_speed, blend=0.03),
-                             duration=back / p.slide_speed + 0.1, label="centre"))
-        # rotation 2: tool axis onto the screw axis, about the corner on the slot floor
+        if abs(back) > 0.1e-3:
+            self.rec.run(C.Phase(frame=f2, **guided,
+                                 motion=C.Motion.line(direction=(-math.copysign(1.0, back), 0, 0),
+                                                      distance=abs(back), speed=p.slide_speed,
+                                                      blend=min(0.03, 0.5 * abs(back)
+                                                                / p.slide_speed)),
+                                 duration=abs(back) / p.slide_speed + 0.1, label="centre"))
+        # rotation 2: tool axis onto the screw axis, about the corner on the slot floor, the
+        # contact force held (force servo along the head normal)
         z_t = self.rec.rotation[:, 2]
         axis = np.cross(z_t, -n)
         a2 = math.asin(min(1.0, float(np.linalg.norm(axis))))
         if a2 > 1e-6:
             self.rotate(f2, axis / np.linalg.norm(axis), a2, label="rotation_2")
         # rotation 3: about the tool axis through the blade's centre, tightening sense
-        # (clockwise seen from the head = a positive turn about -n), until a torque is felt
+        # (clockwise seen from the head = a positive turn about -n), until a torque is felt:
+        # the blade bears on both walls and turns the screw
         torque = C.wrench_above(5, p.seat_torque, label="torque", hold_ticks=5)
         r = self.rotate(f2, -n, p.seat_rotation, label="rotation_3", speed=p.seat_speed,
                         monitors=(torque,), control_point=np.zeros(3))
         if r.outcome.label != "torque":
-            # the whole rotation turned: if the blade is down in the slot and still felt a
-            # steady torque, it is turning the screw (a loose screw runs at ~0.4 mN m under
-            # 1 N, close to the threshold): engaged. On the head's top it would be 2.5 mm
-            # higher.
             felt = float(np.mean(r.log.F_ext_P_W[-100:, 5]))
-            in_slot = self.depth() > kn.screw.slot_depth - 0.5e-3
-            if not (in_slot and felt > 0.3 * p.seat_torque):
-                raise SkillAbort("no_torque", f"no axial torque within the seating rotation "
-                                 f"({felt * 1e3:.2f} mN m, depth {self.depth() * 1e3:.2f} mm)")
+            raise SkillAbort("no_torque", f"no axial torque within the seating rotation "
+                             f"({felt * 1e3:.2f} mN m, depth {self.depth() * 1e3:.2f} mm)")
         # seat: press the blade along the hole's axis onto the slot floor and hold a small
         # tightening torque (below what turns the screw) against the slot walls: the screw,
         # loose in its thread's free play, comes coaxial with the tool
@@ -519,16 +821,17 @@ class Mounter:
         d0 = self.kn.horizontal(self.rec.rotation[:, 0])
         t0 = self.rec.time
         try:
-            self.touchdown(d0, self.corners[+1])
-            start = self.rec.position
-            if not self.in_drive("touchdown"):
-                # the estimate is off by less than the slot's half-width in most trials, so
-                # the tip point is at the drive's edge: rotation 1 right here finds it
-                if self.rotation_1():
-                    self.out.found, self.out.found_at = True, "touchdown, rotation 1"
-                else:
-                    self.search(d0, start, from_pose=False)
+            where = "touchdown"
+            if not self.touchdown(d0, self.corners[+1]):
+                self.note("touchdown: no head down to below the lowest its slot's floor may be")
+                self.loc.add_outside(self.rec.position)
+                self.find_head(d0)
+                where = f"probe {self.out.probes}"
+            self.search(d0, self.rec.position, where)
             self.insert()
         finally:
             self.out.mount_time = self.rec.time - t0
+            self.out.centre = self.loc.centre(self.rec.position if self.top is None else
+                                              self.top * self.n)
+            self.out.centre_spread = self.loc.spread()
         return self.out
