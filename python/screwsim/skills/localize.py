@@ -117,10 +117,6 @@ class HeadLocalizer:
         self.outside.append((self.to_plane(p), v.real("margin", margin, low=0.0)))
         self._cache = None
 
-    @property
-    def n_contacts(self) -> int:
-        return len(self.rim) + len(self.inside) + len(self.outside)
-
     # -- posterior ------------------------------------------------------------------------
     def cost(self, c) -> np.ndarray:
         """The negative log-likelihood (up to a constant) of centres c (..., 2) in the plane
@@ -194,8 +190,13 @@ class HeadLocalizer:
         P = self.plausible()
         return float(self.radius - np.linalg.norm(P - np.asarray(q), axis=1).max())
 
-    def coverage(self, q, margin: float) -> float:
-        """The share of plausible centres whose head holds q (2,) at least ``margin`` inside
-        its rim: how likely a touch at q lands on the head's top."""
+    def coverage(self, q, margin: float, *, sample: int = 3000):
+        """The share of plausible centres whose head holds q at least ``margin`` inside its rim:
+        how likely a touch at q lands on the head's top. ``q``: one plane point (2,) -> a float,
+        or (k, 2) -> (k,). The plausible set is thinned to about ``sample`` centres."""
         P = self.plausible()
-        return float(np.mean(np.linalg.norm(P - np.asarray(q), axis=1) <= self.radius - margin))
+        P = P[:: max(1, len(P) // sample)]
+        q = np.asarray(q, dtype=float)
+        d = np.linalg.norm(np.atleast_2d(q)[:, None, :] - P[None, :, :], axis=2)
+        share = (d <= self.radius - margin).mean(axis=1)
+        return float(share[0]) if q.ndim == 1 else share

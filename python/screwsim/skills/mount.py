@@ -82,7 +82,13 @@ class MountParams:
         deep_in_slot: below this depth the corner is in the drive whatever the force (m).
         wedge_lean: the corner wedged in the drive has a horizontal contact force of at least
             this fraction of the normal force (measured ~0.35; on the flat top ~0.05).
+        edge_detector: how a slide finds an edge: ``"tilt"`` (default: the contact force leans
+            *forward*, towards the motion, by more than ``edge_angle``) or ``"direction"`` (the
+            paper's: the force's direction turns by more than ``edge_direction_angle`` from the
+            direction it settled to in the slide's first 80 ms). Compared on the default
+            protocol in docs/MOUNTING.md.
         edge_angle: an edge leans the contact force forward by more than this (rad).
+        edge_direction_angle: the paper's force-direction change at an edge (rad; 0.2115).
         far_wall_angle: the drive's far wall leans it backward by more than this (rad): above
             friction's atan(mu) (0.29 for mu = 0.3) by a margin.
         probe_distance: how far the tip creeps on after an edge to find a far wall (m): the
@@ -125,7 +131,9 @@ class MountParams:
     in_slot_depth: float = 0.25e-3
     deep_in_slot: float = 0.8e-3
     wedge_lean: float = 0.2
+    edge_detector: str = "tilt"
     edge_angle: float = 0.1
+    edge_direction_angle: float = 0.2115
     far_wall_angle: float = 0.8
     probe_distance: float = 3.5e-3
     rim_drop: float = 0.3e-3
@@ -151,6 +159,11 @@ class MountParams:
                      "hop_clearance", "probe_speed", "move_speed", "reorient_speed"):
             v.positive(name, getattr(self, name))
         v.real("edge_angle", self.edge_angle, low=0.0, low_open=True, high=1.0)
+        v.real("edge_direction_angle", self.edge_direction_angle, low=0.0, low_open=True,
+               high=1.0)
+        if self.edge_detector not in ("tilt", "direction"):
+            raise ValueError(f"edge_detector must be 'tilt' or 'direction', got "
+                             f"{self.edge_detector!r}")
         v.real("far_wall_angle", self.far_wall_angle, low=0.0, low_open=True, high=1.5)
         v.integer("max_passes", self.max_passes, low=1, high=8)
         v.integer("max_probes", self.max_probes, low=0, high=40)
@@ -394,7 +407,11 @@ class Mounter:
     def slide(self, d: np.ndarray, distance: float):
         """Slide along d with the corner leading until an edge, a drop or contact loss."""
         p = self.p
-        edge = _core.ForceTiltMonitor(label="edge", toward=d, angle=p.edge_angle)
+        if p.edge_detector == "tilt":
+            edge = _core.ForceTiltMonitor(label="edge", toward=d, angle=p.edge_angle)
+        else:  # the paper's: the force's direction turns from where it settled while sliding
+            edge = _core.ForceDirectionMonitor(label="edge", angle=p.edge_direction_angle,
+                                               settle_ticks=80)
         drop = _core.TravelMonitor(label="drop", direction=-self.n, distance=p.in_slot_depth)
         lost = _core.ContactLossMonitor(label="contact_lost", threshold=0.2 * p.normal_force)
         r = self.rec.run(C.Phase(frame=self.frame(d), modes=PFP, force=self.fn,
@@ -436,10 +453,6 @@ class Mounter:
     def fence(self, d: np.ndarray, label: str = "fence") -> None:
         """The virtual fence (II-B.2): impedance on the translations of the contact frame."""
         self.rec.run(C.Phase.virtual_wall(self.frame(d), duration=0.1, label=label))
-
-    def _horizontal_distance(self, point: np.ndarray) -> float:
-        x = self.rec.position - point
-        return float(np.linalg.norm(x - (x @ self.n) * self.n))
 
     def _slide_to(self, target: np.ndarray, d: np.ndarray, fraction: float = 1.0) -> None:
         """Slide the pressed corner ``fraction`` of the way to ``target`` ({w}),
@@ -638,14 +651,11 @@ class Mounter:
         likely to land on the head's top, until one does (then the tool rests there, pressed).
         Each miss is evidence too (the head is not under that point)."""
         p, loc = self.p, self.loc
-        R = self.kn.screw.head_radius
         rise = self.kn.height_error + p.hop_clearance
         for k in range(p.max_probes):
             P = loc.plausible()
             cand = P[:: max(1, len(P) // 600)]
-            sub = P[:: max(1, len(P) // 3000)]
-            dist = np.linalg.norm(cand[:, None, :] - sub[None, :, :], axis=2)
-            cover = (dist <= R - 1.5e-3).mean(axis=1)
+            cover = loc.coverage(cand, 1.5e-3)
             q = cand[int(np.argmax(cover))]
             self.out.probes = k + 1
             self.note(f"probe {k + 1}: {float(cover.max()) * 100:.0f} % of the plausible heads "
