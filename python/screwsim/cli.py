@@ -920,7 +920,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--targets", action="store_true",
                    help="only the target points (each alone, all together) and the base")
     p.add_argument("--no-all", action="store_true", help="without the all-together point")
-    p.add_argument("--first-seed", type=_int_at_least(0), default=0, help="first seed (0)")
+    p.add_argument("--first-seed", type=_int_at_least(0), default=100000,
+                   help="first seed (default 100000: held-out seeds; 0-999 for development)")
     p.add_argument("--out", metavar="DIR", default="robustness_results",
                    help="the dataset folder (default robustness_results)")
     p.add_argument("--plot", metavar="PNG", help="save the curves")
