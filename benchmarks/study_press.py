@@ -1,8 +1,8 @@
 """Study: the drive task's first press, landing the blade on the slot floor (prints, never
 asserts; docs/CONTROL.md, "The first press").
 
-    python benchmarks/study_press.py              # seeds 0 and 36, kv 250 and 100, ~10 s
-    python benchmarks/study_press.py --seeds 0,5,36 --kv 100,250
+    python benchmarks/study_press.py              # seeds 0 and 37, kv 250 and 100, ~10 s
+    python benchmarks/study_press.py --seeds 0,5,37 --kv 100,250
 
 For each axial damping kv of ``DriveParams.engage_force_gains`` (which the first press uses)
 this runs one drive iteration and prints the blade's fastest fall during the press, its speed
@@ -44,7 +44,7 @@ def press_landing(seed: int, kv: float) -> tuple[str, float, float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=numbers(int), default="0,36",
+    ap.add_argument("--seeds", type=numbers(int), default="0,37",
                     help="drive seeds, comma-separated")
     ap.add_argument("--kv", type=numbers(float), default="250,100",
                     help="press damping values (1/s), comma-separated")
