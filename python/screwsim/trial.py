@@ -472,12 +472,16 @@ def _true_screw_pose(signals: dict, i: int):
     return R, signals["screw_pos"][i]
 
 
+def _head_top(scene_cfg: SceneConfig, R_WS: np.ndarray, p_WS: np.ndarray) -> np.ndarray:
+    """The centre of the head's top face in {w}, from the screw body's pose (truth)."""
+    sc = scene_cfg.screw
+    return p_WS + R_WS[:, 2] * (sc.length + sc.head_height)
+
+
 def _screw_frame_point(scene_cfg: SceneConfig, R_WS: np.ndarray, p_WS: np.ndarray,
                        p: np.ndarray) -> np.ndarray:
     """A point of {w} in the screw's frame, origin moved to the head's top centre (truth)."""
-    sc = scene_cfg.screw
-    head_top = p_WS + R_WS[:, 2] * (sc.length + sc.head_height)
-    return R_WS.T @ (np.asarray(p) - head_top)
+    return R_WS.T @ (np.asarray(p) - _head_top(scene_cfg, R_WS, p_WS))
 
 
 def _in_slot(scene_cfg: SceneConfig, rel: np.ndarray, margin: float = 0.2e-3) -> bool:
@@ -491,8 +495,9 @@ def _in_slot(scene_cfg: SceneConfig, rel: np.ndarray, margin: float = 0.2e-3) ->
 def _score_insertion(scene_cfg: SceneConfig, model, data) -> dict:
     """Ground truth at the end of mounting, read from the simulator: where the blade is in the
     slot, and whether it is *inserted*: both ends of its bottom edge between the slot's walls
-    (the blade's whole thickness) and at least half the slot's depth below the top face, the tool's axis along the screw's
-    within the slot's clearance, atan((slot width - blade thickness) / slot depth). The other
+    (the blade's whole thickness) and at least half the slot's depth below the top face, the
+    tool's axis along the screw's within the slot's clearance,
+    atan((slot width - blade thickness) / slot depth). The other
     numbers are reported as errors (the screw itself may roll inside its thread's free play by
     up to ~2 deg, which a 1.6 mm blade in a 2 mm slot does not constrain)."""
     sc, tool = scene_cfg.screw, scene_cfg.tool
@@ -525,12 +530,11 @@ def _score_insertion(scene_cfg: SceneConfig, model, data) -> dict:
             "blade_end_depth_min_mm": float(min(-e[2] for e in ends) * 1e3)}
 
 
-def _score_search(scene_cfg: SceneConfig, setup: TrialSetup, signals: dict, out) -> dict:
+def _score_search(scene_cfg: SceneConfig, setup: TrialSetup, signals: dict, out, data) -> dict:
     """Ground truth about the search: was the corner in the slot when the skill decided it had
-    found the drive (``drive_found``), and how far from the true head centre (in the head
-    plane) the estimate and the skill's localized centre were, and its touched head plane."""
-    sc = scene_cfg.screw
-    head = np.array(scene_cfg.head_position)
+    found the drive (``drive_found``), and how far from the true head centre at the end (in
+    the head plane, read from the simulator's ``data``) the estimate and the skill's localized
+    centre were, and its touched head plane."""
     found = False
     if out.found and np.isfinite(out.found_time) and len(signals.get("time", ())):
         i = int(np.clip(np.searchsorted(signals["time"], out.found_time), 0,
@@ -538,9 +542,8 @@ def _score_search(scene_cfg: SceneConfig, setup: TrialSetup, signals: dict, out)
         R_WS, p_WS = _true_screw_pose(signals, i)
         found = _in_slot(scene_cfg, _screw_frame_point(scene_cfg, R_WS, p_WS,
                                                        signals["tip_true"][i]))
-    R_WS, p_WS = _true_screw_pose(signals, -1) if len(signals.get("time", ())) else \
-        (np.eye(3), head - np.array([0, 0, sc.length + sc.head_height]))
-    top = p_WS + R_WS[:, 2] * (sc.length + sc.head_height)
+    top = _head_top(scene_cfg, data.body("screw").xmat.reshape(3, 3), data.body("screw").xpos)
+
     def plane_err(p):
         e = np.asarray(p) - top
         return float(np.hypot(e[0], e[1]) * 1e3)
@@ -573,7 +576,7 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     """The mounting skill on a fresh scene: (scene, recorder, knowledge, failure, metrics)."""
     from . import _core
     from .kinematics import solve_ik
-    from .skills import Knowledge, Mounter, MountParams, Recorder, SkillAbort
+    from .skills import Mounter, MountParams, Recorder, SkillAbort
 
     if params is None:
         params = MountParams()
@@ -613,7 +616,7 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
                "found_at": out.found_at, "head_radius_m": scene.config.screw.head_radius,
                "slot_width_m": scene.config.screw.slot_width,
                "head_top_in_s_m": scene.config.screw.length + scene.config.screw.head_height}
-    metrics.update(_score_search(scene.config, setup, sig, out))
+    metrics.update(_score_search(scene.config, setup, sig, out, d))
     s = _score_insertion(scene.config, m, d)
     metrics.update(s)
     if out.inserted and not s["inserted"] and failure is None:

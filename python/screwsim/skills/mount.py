@@ -287,11 +287,17 @@ class Mounter:
         tip = self.rec.position - R @ self.rec.runner.control_point
         return tip + R @ corner
 
+    def contact_force(self, ticks: int = 20) -> tuple[np.ndarray, float]:
+        """The contact force on the tool over the last ``ticks``: its horizontal part ({w},
+        (3,)) and its part along n (N)."""
+        F = self.rec.mean_wrench(ticks)[:3]
+        fn = float(F @ self.n)
+        return F - fn * self.n, fn
+
     def lean(self) -> float:
         """The horizontal part of the contact force over its normal part (last 20 ticks)."""
-        F = self.rec.mean_wrench(20)[:3]
-        fn = F @ self.n
-        return float(np.linalg.norm(F - fn * self.n) / max(fn, 1e-9))
+        Fh, fn = self.contact_force()
+        return float(np.linalg.norm(Fh) / max(fn, 1e-9))
 
     def in_drive(self, where: str) -> bool:
         """Is the corner, at rest under the normal force, in the drive? It is below the head
@@ -315,8 +321,7 @@ class Mounter:
                             "on the slot's floor")
                 return True
             d = self.corner_direction()
-            F = self.rec.mean_wrench(20)[:3]
-            Fh = F - (F @ self.n) * self.n
+            Fh, _ = self.contact_force()
             forward = float(Fh @ d) / max(float(np.linalg.norm(Fh)), 1e-9)
             if lean > p.wedge_lean and forward < math.cos(math.radians(30.0)):
                 self._found(where, f"force lean {lean:.2f} across the blade, {depth * 1e3:.2f} "
