@@ -128,11 +128,15 @@ class SceneConfig:
         control_period: controller period (s); the paper's controllers run at 1 kHz.
         contact_friction: Coulomb friction between blade, head and substrate (applied by the
             screwsim.friction plugin, regularized below ``friction_velocity_eps``).
-        bearing_friction: Coulomb friction between the head's underside and the substrate
-            (MuJoCo's own, implicit: it must stick under the clamp load).
+        bearing_friction: Coulomb friction between the head's underside and the substrate,
+            resisting the screw's turn (applied by the screwsim.thread plugin, implicitly:
+            it sticks under the clamp load).
         friction_velocity_eps: slip speed below which the tool's friction is viscous (m/s).
         thread_stiffness: the thread model's k (N/m^3), see docs/THREAD_MODEL.md.
         thread_friction: Coulomb friction of the flanks (lubricated steel: 0.15).
+        spin_slip_velocity: contact speed below which the thread's and the bearing's
+            friction of the screw's turn is viscous (m/s); a load below their capacity creeps
+            at most this speed at the contact.
         thread_sections: sections N of the thread model.
         thread_refine: the thread model's refinement K (``ThreadModel(refine=...)``; 1: plain
             sections).
@@ -160,6 +164,7 @@ class SceneConfig:
     friction_velocity_eps: float = 1.0e-4
     thread_stiffness: float = 1.0e10
     thread_friction: float = 0.15
+    spin_slip_velocity: float = 1.0e-6
     thread_sections: int = 20
     thread_refine: int = 1
     hole_scale: float = 1.07
@@ -192,6 +197,7 @@ class SceneConfig:
                              f"{self.screw.slot_width}, got {self.tool.blade_thickness}")
         v.positive("thread_stiffness", self.thread_stiffness)
         v.real("thread_friction", self.thread_friction, low=0.0, high=2.0)
+        v.real("spin_slip_velocity", self.spin_slip_velocity, low=1e-9, high=1e-3)
         v.integer("thread_sections", self.thread_sections, low=4, high=4096)
         v.integer("thread_refine", self.thread_refine, low=1, high=64)
         v.real("hole_scale", self.hole_scale, low=1.0, low_open=True, high=1.2)
@@ -358,13 +364,7 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     origin = head_top - np.array([0, 0, z_axis_len])
     c, s = math.cos(cfg.drive_angle / 2), math.sin(cfg.drive_angle / 2)
     screw = spec.worldbody.add_body(name="screw", pos=origin.tolist(), quat=[c, 0, 0, s])
-    joint = screw.add_freejoint(name="screw_free")
-    # thread friction is dry friction on this joint (screwsim.thread sets its capacity)
-    joint.solref_friction = [2.0 * cfg.timestep, 1.0]
-    # impedance near 1, so the soft constraint behaves as Coulomb friction: with MuJoCo's
-    # default 0.9 a screw held by its own weight creeps ~3 mrad/s, and at 0.99 a driven,
-    # clamped screw feels a third of the capacity (measured: docs/MODEL.md)
-    joint.solimp_friction = [0.999, 0.999, 0.001, 0.5, 2.0]
+    screw.add_freejoint(name="screw_free")
     spec.activate_plugin(_core.THREAD_PLUGIN)
     hole = cfg.hole_scale
     plugin = spec.add_plugin(name="thread", plugin_name=_core.THREAD_PLUGIN, active=True)
@@ -376,6 +376,8 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         "hole_depth": repr(_hole_depth(cfg)), "stiffness": repr(cfg.thread_stiffness),
         "friction": repr(cfg.thread_friction), "sections": str(cfg.thread_sections),
         "refine": str(cfg.thread_refine), "hole_site": "hole",
+        "bearing_friction": repr(cfg.bearing_friction),
+        "slip_velocity": repr(cfg.spin_slip_velocity),
     }
     screw.plugin.name = "thread"
     screw.plugin.active = True
@@ -421,10 +423,14 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                            pos=[r_b * math.cos(a), r_b * math.sin(a), sc.length + r_sph],
                            density=0.0, rgba=[0.4, 0.4, 0.4, 1], group=3)
         g.contype, g.conaffinity = _BEARING, 0
-        # MuJoCo's implicit friction here: the bearing must stick under the clamp load; the
-        # higher priority makes the contact take the bearing's friction, not the substrate's
-        # (MuJoCo otherwise takes the larger of the two)
-        _contact(g, cfg, cfg.bearing_friction, condim=3)
+        # frictionless in MuJoCo and for screwsim.friction (the higher priority gives the
+        # contact the bearing's zero, not the substrate's): screwsim.thread applies the
+        # bearing's friction on the screw's turn, Coulomb and implicit
+        _contact(g, cfg, 0.0)
+        # the bearing is the joint's stiffest part: its contact time constant is fixed (not
+        # 2 dt), so the clamp's stiffness, and with it the snug-to-target angle, is the same
+        # at every step up to 0.5 ms
+        g.solref = [max(2.0 * cfg.timestep, 1.0e-3), 1.0]
         g.priority = 1
     screw.add_site(name="screw_head", pos=[0, 0, z_axis_len], size=[0.0005, 0, 0], group=4)
 

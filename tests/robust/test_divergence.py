@@ -29,7 +29,7 @@ def held_sim(config=None, *, height=0.02):
 
 
 def test_an_absurd_thread_stiffness_makes_mujoco_reset_and_the_phase_diverge():
-    sim, _, ctl = held_sim(SceneConfig(thread_stiffness=1e15))
+    sim, _, ctl = held_sim(SceneConfig(thread_stiffness=1e16))
     res = sim.run(ctl, duration=0.5)
     assert res.diverged and res.label == "diverged"
     assert res.detail == "MuJoCo warning: bad qacc (simulation reset by MuJoCo)"
@@ -38,7 +38,7 @@ def test_an_absurd_thread_stiffness_makes_mujoco_reset_and_the_phase_diverge():
 
 
 def test_a_stiff_thread_that_rings_up_diverges_on_speed():
-    sim, _, ctl = held_sim(SceneConfig(thread_stiffness=1e14))  # (1e13 is still stable)
+    sim, _, ctl = held_sim(SceneConfig(thread_stiffness=1e15))  # (1e14 is still stable)
     res = sim.run(ctl, duration=0.5)
     assert res.diverged
     assert res.detail.startswith("qvel[") and res.detail.endswith("exceeds 1000.000000")

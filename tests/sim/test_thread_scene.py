@@ -122,14 +122,22 @@ def test_thread_plugin_state_reports_the_wrench_and_the_friction_capacity():
     for _ in range(2000):
         mujoco.mj_step(m, d)
     inst = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "thread")
-    st = d.plugin_state[m.plugin_stateadr[inst]:m.plugin_stateadr[inst] + 9]
+    st = d.plugin_state[m.plugin_stateadr[inst]:m.plugin_stateadr[inst] + 11]
     weight = m.body_mass[m.body("screw").id] * 9.81
     # holding the screw's weight: in {h} (z down) the thread pushes up, i.e. -z
     assert st[2] == pytest.approx(-weight, rel=0.02)
     assert st[6] > weight and 0.8 * 3.8e-3 < st[7] < 1.07 * 5e-3
     assert st[8] == pytest.approx(scene.config.thread_friction * st[6] * st[7], rel=1e-12)
+    # the spin's Coulomb friction (regularized below the slip speed v_s at the contact) is
+    # integrated implicitly: its slope capacity / sqrt(w^2 + (v_s / r)^2) is the spin dof's
+    # damping, and the torque applied is -slope * w (no bearing load: the head is free)
     dof = m.joint("screw_free").dofadr[0]
-    assert m.dof_frictionloss[dof + 5] == pytest.approx(st[8], rel=1e-9)
+    w = d.qvel[dof + 5]
+    v_s = scene.config.spin_slip_velocity
+    slope = st[8] / math.sqrt(w**2 + (v_s / st[7]) ** 2)
+    assert m.dof_damping[dof + 5] == pytest.approx(slope, rel=1e-9)
+    assert st[9] == 0.0 and st[10] == pytest.approx(-slope * w, rel=1e-9)
+    assert m.dof_frictionloss[dof + 5] == 0.0
 
 
 @pytest.mark.parametrize("thread_kernel", screwsim.thread_kernels(), indirect=True)

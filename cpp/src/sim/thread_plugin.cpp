@@ -29,16 +29,28 @@ using thread::ThreadWrench;
 const char* kAttributes[] = {"pitch",      "major_radius", "minor_radius", "length",
                              "hole_major_radius", "hole_minor_radius", "hole_depth",
                              "stiffness",  "friction",     "sections",     "hole_site",
-                             "refine"};
+                             "refine",     "bearing_friction", "slip_velocity"};
 
+// The friction of the screw's turn about its own axis: the thread's flanks and the head's
+// bearing face, each Coulomb's law regularized below a slip speed v_slip (m/s, at the
+// contact), summed over contacts k at radius r_k from the axis with normal force N_k:
+//   tau = -sum_k mu_k N_k r_k w / sqrt(w^2 + (v_slip / r_k)^2),  w the screw's spin (rad/s).
+// Its slope c = sum_k mu_k N_k r_k / sqrt(w^2 + (v_slip / r_k)^2) (>= -dtau/dw) is written to
+// the spin dof's dof_damping, which MuJoCo's implicit integrators treat implicitly, and the
+// force itself is applied explicitly (the damper's own explicit term is cancelled): the step
+// is then (I + dt c) dw = dt (tau_other + tau(w)), stable for any c, and in steady sliding
+// the torque is exactly Coulomb's. At rest (below v_slip) it is a damper of slope
+// mu N r^2 / v_slip: a load below the capacity creeps at most v_slip / r (rad/s).
 class ThreadPlugin {
  public:
   ThreadPlugin(const mjModel* m, int instance, const ThreadGeometry& screw, const ThreadGeometry& hole,
-               const ThreadSettings& normal_only, double friction, int body, int hole_site)
-      : model_(screw, hole, normal_only), data_(model_), friction_(friction), body_(body),
+               const ThreadSettings& normal_only, double friction, double bearing_friction,
+               double slip_velocity, int body, int hole_site)
+      : model_(screw, hole, normal_only), data_(model_), friction_(friction),
+        bearing_friction_(bearing_friction), slip_velocity_(slip_velocity), body_(body),
         hole_site_(hole_site), jacp_(3 * static_cast<size_t>(m->nv)), jacr_(3 * static_cast<size_t>(m->nv)) {
     const int jnt = static_cast<int>(m->body_jntadr[body]);
-    axial_dof_ = static_cast<int>(m->jnt_dofadr[jnt]) + 5;  // free joint: rotation about local z
+    spin_dof_ = static_cast<int>(m->jnt_dofadr[jnt]) + 5;  // free joint: rotation about local z
     (void)instance;
   }
 
@@ -68,25 +80,100 @@ class ThreadPlugin {
     const Vector3 f_W = R_WH * out_.F_s_h.head<3>();
     const Vector3 tau_W = R_WH * out_.F_s_h.tail<3>();
     mj_applyFT(m, d, f_W.data(), tau_W.data(), p_WS.data(), body_, d->qfrc_passive);
-    // Thread friction as MuJoCo dry friction (an implicit constraint: it sticks) on the
-    // screw's turn about its own axis, capacity mu * sum |N_P| r_P of this step's contact.
+
+    // the spin's friction: the thread's (one contact at the pieces' mean radius) and the
+    // bearing's (each contact of the head with a fixed body, at its own radius)
+    const double spin = d->qvel[spin_dof_];  // about {s}'s z, the hole is fixed
+    const double vs2 = slip_velocity_ * slip_velocity_;
+    double torque = 0.0, slope = 0.0, bearing_load = 0.0;
+    auto add = [&](double capacity, double radius) {  // capacity mu N r (N m), radius (m)
+      if (!(capacity > 0.0) || !(radius > 0.0)) return;
+      const double c = capacity / std::sqrt(spin * spin + vs2 / (radius * radius));
+      torque -= c * spin;
+      slope += c;
+    };
     const double capacity = friction_ * out_.normal_sum * out_.contact_radius;
-    const_cast<mjModel*>(m)->dof_frictionloss[axial_dof_] = capacity;
+    add(capacity, out_.contact_radius);
+    const Vector3 axis = R_WS.col(2);
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& c = d->contact[i];
+      if (!is_bearing(m, c)) continue;
+      const double fn = stored_normal_force(c);
+      if (fn <= 0.0) continue;
+      const Vector3 q = Vector3(c.pos[0], c.pos[1], c.pos[2]) - p_WS;
+      const double radius = (q - q.dot(axis) * axis).norm();
+      bearing_load += fn;
+      add(bearing_friction_ * fn * radius, radius);
+    }
+    // implicit slope: MuJoCo's damper applied -dof_damping * qvel with last step's value,
+    // whose friction part (slope_) is taken back out; the user's own damping stays
+    mjtNum& damping = const_cast<mjModel*>(m)->dof_damping[spin_dof_];
+    double base = damping;
+    if (damping == written_) {
+      base = damping - slope_;
+      d->qfrc_passive[spin_dof_] += slope_ * spin;
+    }
+    d->qfrc_passive[spin_dof_] += torque;
+    damping = base + slope;
+    written_ = damping;
+    slope_ = slope;
+
     mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
     for (int i = 0; i < 6; ++i) state[i] = out_.F_s_h[i];
     state[6] = out_.normal_sum;
     state[7] = out_.contact_radius;
     state[8] = capacity;
+    state[9] = bearing_load;
+    state[10] = torque;
   }
 
-  void reset(const mjModel* m) { const_cast<mjModel*>(m)->dof_frictionloss[axial_dof_] = 0.0; }
+  // After integration: this step's bearing normal forces, for the next step's friction.
+  void advance(const mjModel* m, const mjData* d) {
+    stored_.clear();
+    mjtNum f6[6];
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& c = d->contact[i];
+      if (!is_bearing(m, c) || c.efc_address < 0) continue;
+      mj_contactForce(m, d, i, f6);
+      if (f6[0] > 0.0) stored_.push_back({c.geom[0], c.geom[1], f6[0]});
+    }
+  }
+
+  void reset(const mjModel* m) {
+    mjtNum& damping = const_cast<mjModel*>(m)->dof_damping[spin_dof_];
+    if (damping == written_) damping -= slope_;
+    slope_ = 0.0;
+    written_ = -1.0;
+    stored_.clear();
+  }
 
  private:
+  struct Stored {
+    int geom1, geom2;
+    double normal_force;
+  };
+  // a contact of the screw with a fixed body (the head's bearing on the substrate)
+  bool is_bearing(const mjModel* m, const mjContact& c) const {
+    if (c.exclude != 0 || c.geom[0] < 0 || c.geom[1] < 0) return false;
+    const int b1 = m->geom_bodyid[c.geom[0]], b2 = m->geom_bodyid[c.geom[1]];
+    if (b1 == body_) return m->body_weldid[b2] == 0;
+    if (b2 == body_) return m->body_weldid[b1] == 0;
+    return false;
+  }
+  double stored_normal_force(const mjContact& c) const {
+    for (const Stored& s : stored_) {
+      if (s.geom1 == c.geom[0] && s.geom2 == c.geom[1]) return s.normal_force;
+    }
+    return 0.0;
+  }
+
   ThreadModel model_;
   ThreadData data_;
   ThreadWrench out_;
-  double friction_;
-  int body_, hole_site_, axial_dof_ = -1;
+  double friction_, bearing_friction_, slip_velocity_;
+  int body_, hole_site_, spin_dof_ = -1;
+  double slope_ = 0.0, written_ = -1.0;
+  std::vector<Stored> stored_;
   std::vector<mjtNum> jacp_, jacr_;
 };
 
@@ -134,7 +221,7 @@ int thread_init(const mjModel* m, mjData* d, int instance) {
     hole.length = number(m, instance, "hole_depth");
     ThreadSettings settings;
     settings.stiffness = number(m, instance, "stiffness");
-    settings.friction = 0.0;  // normal forces here; friction via the frictionloss constraint
+    settings.friction = 0.0;  // normal forces here; the spin's friction in ThreadPlugin
     settings.sections = integer(m, instance, "sections");
     {  // optional: the library's default when absent
       const char* r = mj_getPluginConfig(m, instance, "refine");
@@ -143,8 +230,16 @@ int thread_init(const mjModel* m, mjData* d, int instance) {
     }
     const double mu = number(m, instance, "friction");
     if (!(mu >= 0.0)) throw std::invalid_argument("friction must be >= 0");
+    auto optional = [&](const char* key, double fallback) {
+      const char* v = mj_getPluginConfig(m, instance, key);
+      return (v == nullptr || v[0] == '\0') ? fallback : number(m, instance, key);
+    };
+    const double mu_b = optional("bearing_friction", 0.0);
+    if (!(mu_b >= 0.0)) throw std::invalid_argument("bearing_friction must be >= 0");
+    const double v_slip = optional("slip_velocity", 1e-6);
+    if (!(v_slip > 0.0)) throw std::invalid_argument("slip_velocity must be > 0");
     d->plugin_data[instance] = reinterpret_cast<uintptr_t>(
-        new ThreadPlugin(m, instance, screw, hole, settings, mu, body, hole_site));
+        new ThreadPlugin(m, instance, screw, hole, settings, mu, mu_b, v_slip, body, hole_site));
   } catch (const std::exception& e) {
     mju_warning("screwsim.thread: %s", e.what());
     return -1;
@@ -170,6 +265,10 @@ void thread_compute(const mjModel* m, mjData* d, int instance, int capability) {
   if (capability & mjPLUGIN_PASSIVE) instance_of(d, instance)->compute(m, d, instance);
 }
 
+void thread_advance(const mjModel* m, mjData* d, int instance) {
+  instance_of(d, instance)->advance(m, d);
+}
+
 }  // namespace
 
 void register_thread_plugin() {
@@ -185,6 +284,7 @@ void register_thread_plugin() {
   p.copy = thread_copy;
   p.reset = thread_reset;
   p.compute = thread_compute;
+  p.advance = thread_advance;
   mjp_registerPlugin(&p);
 }
 

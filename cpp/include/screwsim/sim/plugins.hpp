@@ -24,18 +24,19 @@
 //
 // "screwsim.thread" — the thread-interaction model (thread/model.hpp) as the screw-hole physics.
 //   Attached to the screw's (free) body; {s} is the body frame, {h} the site "hole_site".
-//   Every step: the model's normal wrench (explicit) is applied to the screw at {s}'s origin.
-//   Thread friction is MuJoCo dry friction (an implicit constraint, so a screw that is not
-//   driven sticks instead of creeping) on the screw's rotation about its own axis, with the
-//   capacity mu * sum_P |N_P| r_P of this step's contact (N_P the pieces' normal forces, r_P
-//   their distances from the axis): the plugin writes it to dof_frictionloss, so one model
-//   must not be shared by simulations running at the same time. Explicit friction cannot be
-//   used here: below the slip speed it is a viscous term ~0.2 N m s/rad on a screw of
-//   ~6e-7 kg m^2, stable only for steps below ~5 us.
+//   Every step: the model's normal wrench (explicit) is applied to the screw at {s}'s origin,
+//   and the friction of the screw's turn about its own axis: the flanks' (mu "friction" on
+//   sum_P N_P at the pieces' mean radius) and the bearing face's (mu "bearing_friction" on each
+//   contact of the screw with a fixed body, normal forces of the previous step). Coulomb's
+//   law regularized below "slip_velocity" (m/s at the contact, default 1e-6), integrated
+//   implicitly through the spin dof's dof_damping (thread_plugin.cpp), so the plugin writes
+//   that model field: one model must not be shared by simulations running at the same time.
 //   Config: pitch, major_radius, minor_radius, length, hole_major_radius, hole_minor_radius,
-//   hole_depth (m), stiffness (N/m^3), friction, sections, hole_site.
-//   State (9): [F_s_h (6): the normal wrench on the screw in {h} about {s}'s origin;
-//   sum |N_P| (N); contact radius (m); friction capacity (N m)].
+//   hole_depth (m), stiffness (N/m^3), friction, sections, hole_site; optional refine,
+//   bearing_friction (default 0), slip_velocity (m/s).
+//   State (11): [F_s_h (6): the normal wrench on the screw in {h} about {s}'s origin;
+//   sum |N_P| (N); contact radius (m); the thread's friction capacity mu sum N_P r_P (N m);
+//   the bearing load (N); the spin friction torque applied (N m, about {s}'s z)].
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -45,7 +46,7 @@ namespace screwsim {
 inline constexpr const char* kFrictionPluginName = "screwsim.friction";
 inline constexpr int kFrictionStateSize = 6;
 inline constexpr const char* kThreadPluginName = "screwsim.thread";
-inline constexpr int kThreadStateSize = 9;
+inline constexpr int kThreadStateSize = 11;
 
 // Register all screwsim plugins with MuJoCo (idempotent).
 void register_plugins();
