@@ -24,6 +24,7 @@ import platform
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -772,6 +773,13 @@ def bench_report(r: dict) -> str:
     return head + _table(rows, ["quantity", "value", "bare mj_step", "ratio"])
 
 
+def _cmd_validate(args) -> int:
+    from screwsim import validate
+
+    out = Path(args.out) if args.out else None
+    return validate.main(quick=args.quick, out=out)
+
+
 def _cmd_bench(args) -> int:
     print("screwsim bench: measuring (about 10 s) ...", file=sys.stderr, flush=True)
     print(bench_report(bench(quick=args.quick)))
@@ -938,6 +946,16 @@ def build_parser() -> argparse.ArgumentParser:
                        "scene measured in the same run.")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (noisier)")
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("validate", help="the screw physics against classical screw mechanics",
+                       description="One row per claim: quantity, independent reference, model "
+                       "value, error, pass (ISO 16047 torque-tension across mu and sizes, "
+                       "mu = 0, speed and timestep independence, self-locking, advance per "
+                       "revolution, joint stiffness vs VDI 2230). Exit status 1 if a row fails.")
+    p.add_argument("--quick", action="store_true", help="fewer sizes, mu and speeds")
+    p.add_argument("--out", default="benchmarks/results/validate.json",
+                   help="JSON file for the rows ('' for none)")
+    p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("view", help="replay a trial in MuJoCo's viewer (needs a display)",
                        description="Run a trial recording its states and replay them in "

@@ -11,7 +11,7 @@ import imageio_ffmpeg
 import pytest
 from screwsim.cli import build_parser, main, paper_report
 
-COMMANDS = ["trial", "paper", "sweep", "robustness", "bench", "view", "hold"]
+COMMANDS = ["trial", "paper", "sweep", "robustness", "bench", "validate", "view", "hold"]
 
 
 def run(capsys, *argv):
@@ -50,7 +50,7 @@ def test_the_console_script_is_installed_and_exits_like_main():
 
 def test_a_diverged_trial_says_why(capsys):
     code, out, _ = run(capsys, "trial", "--seed", "2", "--task", "hold", "--set",
-                       "scene.thread_stiffness=1e15")
+                       "scene.thread_stiffness=1e16")
     lines = out.splitlines()
     assert "  outcome     FAILED: diverged" in lines
     why = [line for line in lines if line.startswith("  why ")]
