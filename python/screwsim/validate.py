@@ -71,6 +71,23 @@ def _scene(screw=None, **scene):
     return build_scene(SceneConfig(**kw))
 
 
+def _setup(screw=None, **scene):
+    """A rig scene after mj_forward: (model, data, screw body, its free joint's first dof,
+    the hole's axis out of the hole in {w})."""
+    import mujoco
+
+    s = _scene(screw, **scene)
+    m, d = s.model, s.data
+    mujoco.mj_forward(m, d)
+    axis = -d.site("hole").xmat.reshape(3, 3)[:, 2]
+    return m, d, m.body("screw").id, m.joint("screw_free").dofadr[0], axis
+
+
+def _spin(d, b, dof, axis) -> float:
+    """The screw's angular velocity about ``axis`` (rad/s)."""
+    return float(axis @ (d.xmat[b].reshape(3, 3) @ d.qvel[dof + 3:dof + 6]))
+
+
 def rig(*, omega: float = 1.0, target: float | None = None, hold: bool = False,
         push: float = 5.0, snug: float = 50.0, duration: float = 300.0, screw=None,
         gain: float = 2.0, ki: float = 40.0, **scene) -> dict:
@@ -84,14 +101,9 @@ def rig(*, omega: float = 1.0, target: float | None = None, hold: bool = False,
     """
     import mujoco
 
-    s = _scene(screw, **scene)
-    m, d = s.model, s.data
+    m, d, b, dof, axis = _setup(screw, **scene)
     dt = m.opt.timestep
-    b = m.body("screw").id
-    dof = m.joint("screw_free").dofadr[0]
     adr = m.plugin_stateadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "thread")]
-    mujoco.mj_forward(m, d)
-    axis = -d.site("hole").xmat.reshape(3, 3)[:, 2]  # out of the hole
     d.xfrc_applied[b, :3] = -push * axis
     for _ in range(int(0.2 / dt)):
         mujoco.mj_step(m, d)
@@ -109,8 +121,7 @@ def rig(*, omega: float = 1.0, target: float | None = None, hold: bool = False,
         mujoco.mj_step(m, d)
         if not np.all(np.isfinite(d.qpos)) or d.time < t0:
             return {"diverged": True}
-        R = d.xmat[b].reshape(3, 3)
-        w = -float(axis @ (R @ d.qvel[dof + 3:dof + 6]))
+        w = -_spin(d, b, dof, axis)
         torque = gain * (cmd - w) + integ
         turned += w * dt
         st = d.plugin_state[adr:adr + 11]
@@ -134,12 +145,7 @@ def free_turn(*, pull: float, time_s: float, **scene) -> float:
     (N, out of the hole), no tool and no drive, after settling on its flank."""
     import mujoco
 
-    s = _scene(None, **scene)
-    m, d = s.model, s.data
-    b = m.body("screw").id
-    dof = m.joint("screw_free").dofadr[0]
-    mujoco.mj_forward(m, d)
-    axis = -d.site("hole").xmat.reshape(3, 3)[:, 2]
+    m, d, b, dof, axis = _setup(None, **scene)
     # settle under the load with the spin held (a brake), then let go
     m.dof_damping[dof + 5] = 10.0
     n = int(0.1 / m.opt.timestep)
@@ -150,8 +156,7 @@ def free_turn(*, pull: float, time_s: float, **scene) -> float:
     angle = 0.0
     for _ in range(int(time_s / m.opt.timestep)):
         mujoco.mj_step(m, d)
-        R = d.xmat[b].reshape(3, 3)
-        angle += float(axis @ (R @ d.qvel[dof + 3:dof + 6])) * m.opt.timestep
+        angle += _spin(d, b, dof, axis) * m.opt.timestep
     return angle
 
 
@@ -204,13 +209,14 @@ def run_validation(quick: bool = False, progress=None) -> list[Row]:
     paper = ScrewSpec.paper()
     base = SceneConfig()
     kappa = paper.pitch / (2 * math.pi)
+    ref = _scene(None).model  # the default scene's screw: its weight and inertia
+    screw_id = ref.body("screw").id
 
     # mu = 0: the holding torque of an axially loaded screw is F p / 2pi
     say("mu = 0 holding torque")
     F = 50.0
     r = rig(hold=True, push=F, thread_friction=0.0, bearing_friction=0.0, duration=1.0)
-    s = _scene(None)
-    F += float(s.model.body_mass[s.model.body("screw").id] * 9.81)  # and the screw's weight
+    F += float(ref.body_mass[screw_id] * 9.81)  # and the screw's weight
     expected = -F * kappa  # the servo brakes: the load drives the screw in
     rows.append(Row("holding torque at mu = 0, 50 N + weight", "virtual work: T = F p / 2 pi",
                     r["torque"], expected, r["torque"] / expected - 1, 0.01, "N m"))
@@ -271,10 +277,7 @@ def run_validation(quick: bool = False, progress=None) -> list[Row]:
                     "100 N, 1 s: angle", "tan(lambda) cos b: no turn (< 1e-3 rad)",
                     held, 0.0, held / 1e-3, 1.0, "rad"))
     mu_lo, t_lo, pull = 0.5 * mu_star, 0.02, 2.0
-    s = _scene(None)
-    m = s.model
-    bid = m.body("screw").id
-    I_eff = m.body_inertia[bid][2] + m.body_mass[bid] * k2**2
+    I_eff = ref.body_inertia[screw_id][2] + ref.body_mass[screw_id] * k2**2
     c = base.screw_damping * k2**2
     T_net = pull * (k2 - mu_lo * r2 / cb)
     tau = I_eff / c
@@ -303,13 +306,8 @@ def run_validation(quick: bool = False, progress=None) -> list[Row]:
 def _advance_per_rev() -> float:
     import mujoco
 
-    s = _scene(None, premount_gap=3e-3)
-    m, d = s.model, s.data
+    m, d, b, dof, axis = _setup(None, premount_gap=3e-3)
     dt = m.opt.timestep
-    b = m.body("screw").id
-    dof = m.joint("screw_free").dofadr[0]
-    mujoco.mj_forward(m, d)
-    axis = -d.site("hole").xmat.reshape(3, 3)[:, 2]
     d.xfrc_applied[b, :3] = -5.0 * axis
     for _ in range(int(0.3 / dt)):
         mujoco.mj_step(m, d)
@@ -318,8 +316,7 @@ def _advance_per_rev() -> float:
     z0, turned = float(d.xpos[b] @ axis), 0.0
     while turned < 2 * math.pi and d.time < 30:
         mujoco.mj_step(m, d)
-        R = d.xmat[b].reshape(3, 3)
-        turned += -float(axis @ (R @ d.qvel[dof + 3:dof + 6])) * dt
+        turned += -_spin(d, b, dof, axis) * dt
     return (z0 - float(d.xpos[b] @ axis)) / (turned / (2 * math.pi))
 
 
