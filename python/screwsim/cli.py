@@ -281,15 +281,15 @@ def _slide_band(m) -> str | None:
     return _band(m, "normal_force_min_n", "normal_force_max_n") + f" ({n} trials slid)"
 
 
-def _slide_share(m) -> str | None:
+def _slide_share(m, col="normal_force_in_band_frac") -> str | None:
     """The share of the sliding time inside 1 +- 0.03 N, pooled over the trials (weighted by
     each trial's sliding time), and the worst trial's."""
-    if _col(m, "normal_force_in_band_frac") is None:
+    if _col(m, col) is None:
         return None
     ok = m["sliding_time_s"] > 0
     if not ok.any():
         return "not exercised: no trial slid on the head"
-    w, f = m.loc[ok, "sliding_time_s"], m.loc[ok, "normal_force_in_band_frac"]
+    w, f = m.loc[ok, "sliding_time_s"], m.loc[ok, col]
     return (f"{(w * f).sum() / w.sum() * 100:.1f} % of {w.sum():.0f} s of sliding "
             f"({int(ok.sum())} trials; worst trial {f.min() * 100:.0f} %)")
 
@@ -374,6 +374,9 @@ PAPER_ROWS = [
      lambda m, d, f: _localized(m), "mount: centre_error_*_mm"),
     ("normal force sliding on the head", "1 +/- 0.03 N", ">= 95 % of the sliding time",
      lambda m, d, f: _slide_share(m), "mount: normal_force_in_band_frac"),
+    ("  the same, true contact force", "-", "reported (physics, unfiltered)",
+     lambda m, d, f: _slide_share(m, "normal_force_in_band_frac_true"),
+     "mount: normal_force_in_band_frac_true"),
     ("normal force sliding on the head, extremes", "-", "reported",
      lambda m, d, f: _slide_band(m), "mount: normal_force_min_n, normal_force_max_n"),
     ("normal force sliding along the slot", "1 +/- 0.03 N", "same band, measured",
@@ -382,6 +385,10 @@ PAPER_ROWS = [
     ("axial force, steady torquing", "5 +/- 0.02 N", "same band, measured",
      lambda m, d, f: _torquing_band(d, "axial_force_cruise_min_n", "axial_force_cruise_max_n"),
      "drive: axial_force_cruise_min_n, axial_force_cruise_max_n"),
+    ("  the same, true contact force", "-", "reported (physics, unfiltered)",
+     lambda m, d, f: _torquing_band(d, "axial_force_cruise_true_min_n",
+                                    "axial_force_cruise_true_max_n"),
+     "drive: axial_force_cruise_true_min_n, axial_force_cruise_true_max_n"),
     ("tangential forces, steady torquing", "+/- 0.03 N", "same band, measured",
      lambda m, d, f: _tangential(d, "tangential_force_cruise_max_n",
                                  "tangential_force_cruise_rms_n"),

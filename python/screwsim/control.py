@@ -461,7 +461,8 @@ class Log:
     {w} about {p} (raw); ``aux`` (n, 8); for hybrid phases ``rho_F`` (n, 6) = the filtered wrench
     on the tool in {f} that the force loops saw, ``position_error`` (n,) m and
     ``orientation_error`` (n,) rad; ``F_ext_A_true`` (n, 6) and ``p_WP_true`` (n, 3): rho_a and
-    p_WP with perfect sensors (truth, for scoring; see screwsim.sensor). ``log["q3"]`` gives any
+    p_WP with perfect sensors (truth, for scoring; see screwsim.sensor); ``F_contact_W_true``
+    (n, 3) the contacts' force on the tool in {w} (truth). ``log["q3"]`` gives any
     column of ``LOG_COLUMNS``.
     """
 
@@ -484,6 +485,12 @@ class Log:
     def _block(self, first: str, n: int) -> np.ndarray:
         i = self._index[first]
         return self.data[:, i:i + n]
+
+    @property
+    def F_contact_W_true(self) -> np.ndarray:
+        """(n, 3) the contacts' force on the tool in {w} (N), from the simulator's contacts and
+        the friction plugin (truth, for scoring only)."""
+        return self._block("Fc_true_fx", 3)
 
     time = property(lambda self: self["time"])
     q = property(lambda self: self._block("q1", 7))

@@ -99,6 +99,13 @@ class PhaseLog:
         return self._block("p_true_x", 3)
 
     @property
+    def F_contact_W_true(self) -> np.ndarray:
+        """(rows, 3) the contacts' force on the tool in {w} (N): MuJoCo's contact forces of the
+        last step plus the friction plugin's (truth, for scoring only; zero without the
+        friction plugin)."""
+        return self._block("Fc_true_fx", 3)
+
+    @property
     def screw_position(self) -> np.ndarray:
         """(rows, 3) ground-truth screw frame origin in {w} (scoring only), m."""
         return self._block("screw_x", 3)

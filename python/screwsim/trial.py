@@ -661,13 +661,27 @@ def _force_stats(rec, names=("settle", "slide", "rotation_1", "to_boundary", "ce
     for name, rows in _steady(rec, names):
         seen = -rows[:, 48 + 2]  # aux2: filtered force on the tool along z of {f}
         if len(seen):
-            by_name.setdefault(name, []).append(seen)
+            by_name.setdefault(name, []).append((seen, _true_normal(rows)))
     for name, parts in by_name.items():
-        x = np.concatenate(parts)
-        out[f"fn_{name}_mean"] = float(x.mean())
-        out[f"fn_{name}_min"] = float(x.min())
-        out[f"fn_{name}_max"] = float(x.max())
+        for suffix, x in (("", np.concatenate([a for a, _ in parts])),
+                          ("_true", np.concatenate([b for _, b in parts]))):
+            out[f"fn_{name}{suffix}_mean"] = float(x.mean())
+            out[f"fn_{name}{suffix}_min"] = float(x.min())
+            out[f"fn_{name}{suffix}_max"] = float(x.max())
     return out
+
+
+def _true_normal(rows: np.ndarray) -> np.ndarray:
+    """The true normal force pressing the tool on the screw (N, for scoring only): the
+    contacts' force on the tool (MuJoCo's contacts and the friction plugin, log columns
+    ``Fc_true_*``) along the screw's true axis (its z, out of the head). Unfiltered: where
+    the sensed bands are of the filtered signal the controller saw, this is the physics."""
+    from .sim import LOG_COLUMNS
+
+    i, j = LOG_COLUMNS.index("Fc_true_fx"), LOG_COLUMNS.index("screw_qw")
+    w, x, y, z = rows[:, j:j + 4].T
+    axis = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
+    return np.einsum("ij,ij->i", rows[:, i:i + 3], axis)
 
 
 #: The paper's normal-force band while sliding on the head (N): 1 +- 0.03 N (paper II-B.1).
@@ -676,14 +690,21 @@ PAPER_SLIDING_BAND = (0.97, 1.03)
 
 def _sliding_band(rec, names=("slide",)) -> dict:
     """``normal_force_in_band_frac``: the share of the sliding time (the steady windows of
-    :func:`_steady`, the force the controller saw) inside PAPER_SLIDING_BAND, and
-    ``sliding_time_s``, the time it is a share of; NaN / 0 when the tip never slid."""
+    :func:`_steady`, the force the controller saw) inside PAPER_SLIDING_BAND, ``_true`` the
+    same of the true contact force (:func:`_true_normal`), and ``sliding_time_s``, the time
+    they are a share of; NaN / 0 when the tip never slid."""
     lo, hi = PAPER_SLIDING_BAND
-    parts = [-rows[:, 48 + 2] for _, rows in _steady(rec, names)]
-    x = np.concatenate(parts) if parts else np.zeros(0)
-    frac = float(np.mean((x >= lo) & (x <= hi))) if len(x) else float("nan")
-    return {"normal_force_in_band_frac": frac,
-            "sliding_time_s": float(len(x) * rec.decimation * rec.runner.control_period)}
+    rows = [r for _, r in _steady(rec, names)]
+    if not rows:
+        return {"normal_force_in_band_frac": float("nan"),
+                "normal_force_in_band_frac_true": float("nan"), "sliding_time_s": 0.0}
+    rows = np.concatenate(rows)
+    out = {}
+    for suffix, x in (("", -rows[:, 48 + 2]), ("_true", _true_normal(rows))):
+        out[f"normal_force_in_band_frac{suffix}"] = \
+            float(np.mean((x >= lo) & (x <= hi))) if len(x) else float("nan")
+    out["sliding_time_s"] = float(len(rows) * rec.decimation * rec.runner.control_period)
+    return out
 
 
 def _tangential_stats(rec, names=("stroke",)) -> dict:
@@ -737,19 +758,26 @@ def _cruise_stats(rec, windows, settle: float = CRUISE_SETTLE_S) -> dict:
     nan = float("nan")
     if not parts:
         return {"axial_force_cruise_min_n": nan, "axial_force_cruise_max_n": nan,
+                "axial_force_cruise_true_min_n": nan, "axial_force_cruise_true_max_n": nan,
                 "tangential_force_cruise_max_n": nan, "tangential_force_cruise_rms_n": nan}
     rows = np.concatenate(parts)
-    axial = -rows[:, 48 + 2]
+    axial, true = -rows[:, 48 + 2], _true_normal(rows)
     return {"axial_force_cruise_min_n": float(axial.min()),
             "axial_force_cruise_max_n": float(axial.max()),
+            "axial_force_cruise_true_min_n": float(true.min()),
+            "axial_force_cruise_true_max_n": float(true.max()),
             **_tangential_summary(-rows[:, 48:50], "tangential_force_cruise")}
 
 
 def _band(stats: dict, phase: str, name: str) -> dict:
-    """``{name}_min_n`` / ``{name}_max_n``: the band of one phase's force statistics (NaN
-    when the phase never ran long enough to be measured)."""
-    return {f"{name}_min_n": stats.get(f"fn_{phase}_min", float("nan")),
-            f"{name}_max_n": stats.get(f"fn_{phase}_max", float("nan"))}
+    """``{name}_min_n`` / ``{name}_max_n``: the band of one phase's force statistics, as the
+    controller saw it, and ``{name}_true_min_n`` / ``_max_n`` of the true contact force
+    (:func:`_true_normal`); NaN when the phase never ran long enough to be measured."""
+    nan = float("nan")
+    return {f"{name}_min_n": stats.get(f"fn_{phase}_min", nan),
+            f"{name}_max_n": stats.get(f"fn_{phase}_max", nan),
+            f"{name}_true_min_n": stats.get(f"fn_{phase}_true_min", nan),
+            f"{name}_true_max_n": stats.get(f"fn_{phase}_true_max", nan)}
 
 
 TASKS["mount"] = _task_mount

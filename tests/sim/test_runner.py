@@ -69,8 +69,9 @@ def test_phase_runs_its_duration_in_whole_ticks_and_logs_at_the_decimation(above
     assert res.t_end == pytest.approx(0.25, abs=1e-12)
     assert res.log.data.shape == (26, len(LOG_COLUMNS))  # ticks 0, 10, ..., 240 + final row
     np.testing.assert_allclose(np.diff(res.log.time[:-1]), 0.01, atol=1e-12)
-    assert len(LOG_COLUMNS) == 65 and LOG_COLUMNS[0] == "time" and LOG_COLUMNS[55] == "aux7"
-    assert LOG_COLUMNS[56] == "Fa_true_fx" and LOG_COLUMNS[-1] == "p_true_z"
+    assert len(LOG_COLUMNS) == 68 and LOG_COLUMNS[0] == "time" and LOG_COLUMNS[55] == "aux7"
+    assert LOG_COLUMNS[65:] == ("Fc_true_fx", "Fc_true_fy", "Fc_true_fz")
+    assert LOG_COLUMNS[56] == "Fa_true_fx" and LOG_COLUMNS[64] == "p_true_z"
     # screw columns are the ground truth pose (the screw rests on its thread)
     np.testing.assert_allclose(res.log.screw_position[-1], sim.data.body("screw").xpos, atol=1e-12)
 

@@ -63,6 +63,14 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
           f"tangential max {t['tangential_force_cruise_max_n'].max():.3f} N")
     assert inside >= len(t) - 1
     assert (clo > 4.9).all() and (chi < 5.1).all()
+    # the same window of the true contact force (physics, unfiltered; measured over seeds
+    # 0-19: median [4.993, 5.017] N, worst [4.968, 5.031] N)
+    tlo, thi = t["axial_force_cruise_true_min_n"], t["axial_force_cruise_true_max_n"]
+    inside_true = int(((tlo >= 4.98) & (thi <= 5.02)).sum())
+    print(f"steady, true contact force: median [{tlo.median():.3f}, {thi.median():.3f}] N, "
+          f"worst [{tlo.min():.3f}, {thi.max():.3f}] N, {inside_true}/{len(t)} inside")
+    assert 4.98 <= tlo.median() and thi.median() <= 5.02
+    assert (tlo > 4.9).all() and (thi < 5.1).all()
     assert (t["tangential_force_cruise_max_n"] <= 0.03).all()
 
 

@@ -107,7 +107,14 @@ def test_twenty_camera_grade_trials_all_inserted_with_the_search_running():
     assert table["head_top_error_mm"].abs().max() < 0.3
     print("mount time median", table["mount_time_s"].median(), "max",
           table["mount_time_s"].max(), "; sliding in 1 +- 0.03 N: median share",
-          table["normal_force_in_band_frac"].median())
+          table["normal_force_in_band_frac"].median(), "(true contact force:",
+          table["normal_force_in_band_frac_true"].median(), ")")
+    # the true contact force slides at the commanded 1 N too (measured over seeds 0-19: mean
+    # 0.992-1.003 N; median share in the band 0.944 true, 0.958 seen)
+    slid = table["fn_slide_true_mean"].dropna()  # NaN: found at touchdown, no slide
+    assert len(slid) >= 10
+    np.testing.assert_allclose(slid, 1.0, atol=0.02)
+    assert table["normal_force_in_band_frac_true"].median() > 0.9
 
 
 def test_paper_protocol_twenty_trials_all_found_and_inserted_within_ten_seconds_median():

@@ -209,6 +209,10 @@ void MujocoAdapter::read(const mjModel* m, const mjData* d, RobotState& s) {
 void MujocoAdapter::read_truth(const mjData* d, SceneTruth& t) const {
   t.F_ext_A = truth_F_ext_A_;
   t.p_WP = truth_p_WP_;
+  if (index_.friction_state >= 0) {
+    const mjtNum* w = d->plugin_state + index_.friction_state;
+    t.F_contact_W = Vector3(w[0] + w[6], w[1] + w[7], w[2] + w[8]);
+  }
   if (index_.screw_body < 0) return;
   t.p_WS = Eigen::Map<const Vector3>(d->xpos + 3 * index_.screw_body);
   t.quat_WS = Eigen::Map<const Eigen::Vector4d>(d->xquat + 4 * index_.screw_body);

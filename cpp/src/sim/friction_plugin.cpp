@@ -40,7 +40,7 @@ class ContactFriction {
   // mj_passive: add friction forces to qfrc_passive, record the tool's friction wrench.
   void compute(const mjModel* m, mjData* d, int instance) {
     mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
-    std::fill(state, state + kFrictionStateSize, 0.0);
+    std::fill(state, state + 6, 0.0);  // [6, 9) is advance()'s
     const int nv = static_cast<int>(m->nv);
     const double dt = m->opt.timestep;
     // friction contacts per body pair: their explicit dampers add up on the same bodies, so
@@ -113,17 +113,34 @@ class ContactFriction {
     }
   }
 
-  // After integration: remember this step's normal forces for the next step.
-  void advance(const mjModel* m, const mjData* d) {
+  // After integration: remember this step's normal forces for the next step, and record the
+  // contacts' force on the tool (in {w}; for scoring, state[6..8]).
+  void advance(const mjModel* m, mjData* d, int instance) {
     stored_.clear();
+    Vector3 f_tool = Vector3::Zero();
     mjtNum f6[6];
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
-      if (c.dim != 1 || c.exclude != 0 || c.efc_address < 0 || c.friction[0] <= 0.0) continue;
+      if (c.exclude != 0 || c.efc_address < 0 || c.geom[0] < 0 || c.geom[1] < 0) continue;
+      const bool friction = c.dim == 1 && c.friction[0] > 0.0;
+      const int b1 = m->geom_bodyid[c.geom[0]], b2 = m->geom_bodyid[c.geom[1]];
+      const bool tool = (b1 == tool_body_) != (b2 == tool_body_);
+      if (!friction && !tool) continue;
       mj_contactForce(m, d, i, f6);
-      if (f6[0] <= 0.0) continue;
-      stored_.push_back({c.geom[0], c.geom[1], Vector3(c.pos[0], c.pos[1], c.pos[2]), f6[0]});
+      if (tool) {
+        // f6 is geom 1's force on geom 2 in the contact frame (rows: normal, tangents)
+        Vector3 f_W = Vector3::Zero();
+        for (int k = 0; k < std::min(c.dim, 3); ++k) {
+          f_W += f6[k] * Vector3(c.frame[3 * k], c.frame[3 * k + 1], c.frame[3 * k + 2]);
+        }
+        f_tool += b2 == tool_body_ ? f_W : Vector3(-f_W);
+      }
+      if (friction && f6[0] > 0.0) {
+        stored_.push_back({c.geom[0], c.geom[1], Vector3(c.pos[0], c.pos[1], c.pos[2]), f6[0]});
+      }
     }
+    mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
+    for (int r = 0; r < 3; ++r) state[6 + r] = f_tool[r];
   }
 
   void reset() { stored_.clear(); }
@@ -204,7 +221,9 @@ void friction_compute(const mjModel* m, mjData* d, int instance, int capability)
   if (capability & mjPLUGIN_PASSIVE) instance_of(d, instance)->compute(m, d, instance);
 }
 
-void friction_advance(const mjModel* m, mjData* d, int instance) { instance_of(d, instance)->advance(m, d); }
+void friction_advance(const mjModel* m, mjData* d, int instance) {
+  instance_of(d, instance)->advance(m, d, instance);
+}
 
 }  // namespace
 

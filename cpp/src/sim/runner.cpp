@@ -34,6 +34,7 @@ const std::vector<std::string>& log_column_names() {
     for (const char* c : {"Fa_true_fx", "Fa_true_fy", "Fa_true_fz", "Fa_true_tx", "Fa_true_ty", "Fa_true_tz"})
       n.push_back(c);
     for (const char* c : {"p_true_x", "p_true_y", "p_true_z"}) n.push_back(c);
+    for (const char* c : {"Fc_true_fx", "Fc_true_fy", "Fc_true_fz"}) n.push_back(c);
     return n;
   }();
   return names;
@@ -181,6 +182,7 @@ void Runner::write_log_row() {
   for (int i = 0; i < kAuxSize; ++i) r[48 + i] = aux[i];
   for (int i = 0; i < 6; ++i) r[56 + i] = truth_.F_ext_A[i];
   for (int i = 0; i < 3; ++i) r[62 + i] = truth_.p_WP[i];
+  for (int i = 0; i < 3; ++i) r[65 + i] = truth_.F_contact_W[i];
   ++log_rows_;
 }
 

@@ -181,4 +181,5 @@ class Recorder:
         lg = C.Log(data)
         return {"time": lg.time, "wrench": lg.F_ext_P_W, "tip": lg.p_WP, "q": lg.q,
                 "quat": lg.quat_WP, "screw_pos": lg.data[:, 41:44], "screw_quat": lg.data[:, 44:48],
-                "tip_true": lg.p_WP_true, "phase": phase}
+                "tip_true": lg.p_WP_true, "contact_force_true": lg.F_contact_W_true,
+                "phase": phase}

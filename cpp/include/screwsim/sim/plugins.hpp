@@ -18,9 +18,11 @@
 //   same two bodies (their dampers add up).
 //   Config: "velocity_eps" (m/s, default 1e-4), "stability" (kappa in (0, 1], default 0.5),
 //   "tool_body" (default "screwdriver").
-//   State (6): the friction wrench applied to the tool body in {w}, [f; tau about the body's
+//   State (9): the friction wrench applied to the tool body in {w}, [f; tau about the body's
 //   origin]. MuJoCo's force/torque sensors do not see forces applied as generalized forces, so
-//   the F/T adapter adds this wrench to the sensor reading (see MujocoAdapter::read).
+//   the F/T adapter adds this wrench to the sensor reading (see MujocoAdapter::read). Then the
+//   force of the last step's contacts on the tool (N, {w}; MuJoCo's contact forces, for
+//   scoring only: the true contact force is friction + this).
 //
 // "screwsim.thread" — the thread-interaction model (thread/model.hpp) as the screw-hole physics.
 //   Attached to the screw's (free) body; {s} is the body frame, {h} the site "hole_site".
@@ -44,7 +46,7 @@
 namespace screwsim {
 
 inline constexpr const char* kFrictionPluginName = "screwsim.friction";
-inline constexpr int kFrictionStateSize = 6;
+inline constexpr int kFrictionStateSize = 9;
 inline constexpr const char* kThreadPluginName = "screwsim.thread";
 inline constexpr int kThreadStateSize = 11;
 

@@ -48,6 +48,9 @@ struct SceneTruth {
   // and the true control point; equal to the RobotState's values when the sensor model is off
   Vector6 F_ext_A = Vector6::Zero();
   Vector3 p_WP = Vector3::Zero();
+  // the environment's contact force on the tool (normal + friction) in {w}, N, from the
+  // simulator's contacts (zero without the friction plugin)
+  Vector3 F_contact_W = Vector3::Zero();
 };
 
 }  // namespace screwsim

@@ -75,8 +75,9 @@ inline constexpr double kMaxPenetration = 1.0e-3;   // m; contacts here penetrat
 //   48..55   controller aux values
 //   56..61   rho_a with perfect sensors, in the true {a} (truth; = 29..34 with no sensor model)
 //   62..64   p_WP with perfect encoders (truth; = 22..24 with no sensor model)
+//   65..67   the contacts' force on the tool in {w}, normal + friction (truth, MuJoCo's contacts)
 // Columns 1..40 are what the controller saw (with a sensor model: the corrupted signals).
-inline constexpr int kLogColumns = 65;
+inline constexpr int kLogColumns = 68;
 const std::vector<std::string>& log_column_names();
 
 struct PhaseOptions {
