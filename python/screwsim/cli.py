@@ -425,7 +425,9 @@ def paper_report(mount, drive, *, wall: float, workers: int, fasten=None) -> str
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import load_sweep, run_sweep
+    import warnings
+
+    from .sweep import CorruptResultWarning, load_sweep, run_sweep
 
     spec = load_sweep(args.config, scheduler=args.scheduler, workers=args.workers,
                       out=args.out)
@@ -442,10 +444,15 @@ def _cmd_sweep(args) -> int:
         return 0
     print(f"  running on {where}", flush=True)
     try:
-        report = run_sweep(spec, progress=None if not args.no_progress else False)
-    except RuntimeError as e:  # another sweep holds the dataset's lock
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CorruptResultWarning)  # printed below, one line each
+            report = run_sweep(spec, progress=None if not args.no_progress else False)
+    except RuntimeError as e:  # the dataset's lock is held, or a worker died (the message says why)
         print(f"screwsim sweep: error: {e}", file=sys.stderr)
         return 1
+    for q in report.quarantined:
+        print(f"screwsim sweep: warning: {q.name} could not be read; moved to {q.parent}/, "
+              "its trials ran again", file=sys.stderr)
     print(f"  ran {report.ran}, skipped {report.skipped} already done, "
           f"{len(report.errors)} raised; {report.wall_time_s:.1f} s wall")
     for key, seed, msg in report.errors[:5]:

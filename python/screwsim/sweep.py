@@ -37,7 +37,12 @@ drives the sweep (write to ``.tmp-*``, fsync, rename: a killed sweep leaves whol
 and readers skip dot files). Every batch of trials that finish together is one file; when a
 sweep completes, its files are compacted into one. :func:`load_results` reads them all and
 drops repeated keys (left only if a kill hits a compaction between its write and its
-deletes). Columns: ``trial_id``, ``config_id`` (hash of the config without the seed),
+deletes). A file that cannot be read (truncated, empty, not Parquet: a disk fault or a hand
+edit; the writer never leaves one) is moved to ``out/quarantine/`` by the writers, which hold
+the dataset's lock (:func:`run_sweep`, :func:`compact`), so its trials run again; the readers
+(:func:`finished_keys`, :func:`load_results`) skip it and change nothing. Either way a
+:class:`CorruptResultWarning` names it, and :attr:`SweepReport.quarantined` lists the files a
+sweep moved. Columns: ``trial_id``, ``config_id`` (hash of the config without the seed),
 ``seed``, the config's :meth:`~screwsim.config.TrialConfig.to_dict` keys, ``setup.*`` (what
 the seed drew), the outcome (:meth:`TrialResult.row`: success, failure, sim_time_s,
 wall_time_s, the task's metrics) and ``screwsim_version``. The key does not include the code
@@ -54,16 +59,19 @@ import os
 import sys
 import time
 import uuid
+import warnings
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from . import _workers
 from .config import ConfigError, TrialConfig, read_toml, run_config, trial_key
 from .trial import draw_setup
 
-__all__ = ["SweepReport", "SweepSpec", "Trial", "load_results", "load_sweep", "run_sweep"]
+__all__ = ["CorruptResultWarning", "SweepReport", "SweepSpec", "Trial", "load_results",
+           "load_sweep", "run_sweep"]
 
 DISTRIBUTIONS = ("uniform", "loguniform", "choice", "integers")
 _SWEEP_KEYS = ("seeds", "out", "workers", "scheduler", "grid", "zip", "random")
@@ -90,7 +98,7 @@ class SweepSpec:
             hi]}``, ``{"choice": [...]}`` or ``{"integers": [lo, hi]}`` (inclusive).
         samples: how many random points (0 without ``random``).
         random_seed: seed of the random design (the points, not the trials).
-        seeds: the trial seeds, crossed with every point.
+        seeds: the trial seeds, crossed with every point (at least one).
         out: the Parquet dataset folder.
         workers: local processes (when ``scheduler`` is None).
         scheduler: a Dask scheduler address (``tcp://HOST:PORT``) or None.
@@ -133,6 +141,9 @@ class SweepSpec:
         if repeated:
             raise ConfigError(f"sweep: {repeated[0]} is swept twice", key=repeated[0])
         seeds = tuple(self.seeds)
+        if not seeds:
+            raise ConfigError("sweep.seeds must not be empty: give a count >= 1, a list of "
+                              "seeds, or {start = S, count = N}", key="sweep.seeds")
         for s in seeds:
             _check_int("sweep.seeds", s, 0, None)
         if len(set(seeds)) != len(seeds):
@@ -410,45 +421,109 @@ def _write_atomic(path: Path, rows: list[dict], prefix: str = "trials") -> Path:
     return final
 
 
-def finished_keys(path: str | Path) -> set[str]:
-    """The keys of the trials stored in the dataset at ``path`` (empty if there is none)."""
+class CorruptResultWarning(UserWarning):
+    """A file of a sweep's dataset could not be read: skipped, or moved to ``quarantine/``."""
+
+
+QUARANTINE = "quarantine"  # the dataset's sub-folder for the files that could not be read
+
+
+def _read_tables(path: Path, columns: list[str] | None = None):
+    """Read every data file of the dataset at ``path``: ([(file, table)], [(file, why)]), the
+    second list for the files that are not readable Parquet tables with a ``trial_id``
+    column. A file missing or forbidden is an error (OSError), not a bad file: a compaction
+    may have just deleted it, and moving it would not help."""
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    path = Path(path)
-    keys: set[str] = set()
-    if not path.is_dir():
-        return keys
-    for f in _data_files(path):
-        keys.update(pq.read_table(f, columns=["trial_id"]).column("trial_id").to_pylist())
-    return keys
+    tables, bad = [], []
+    for f in _data_files(path) if path.is_dir() else []:
+        try:
+            table = pq.read_table(f, columns=columns)
+            if "trial_id" not in table.column_names:
+                raise ValueError("no trial_id column")
+        except (FileNotFoundError, PermissionError):
+            raise
+        except (pa.ArrowException, OSError, ValueError) as e:
+            why = (str(e).strip().splitlines() or [type(e).__name__])[0]
+            # pyarrow's message repeats the path the warning starts with
+            bad.append((f, why.removeprefix(f"Could not open Parquet input source '{f}': ")))
+            continue
+        tables.append((f, table))
+    return tables, bad
+
+
+def _skip(bad) -> None:
+    for f, why in bad:
+        warnings.warn(f"{f}: not a readable result file ({why}); skipped (a sweep on this "
+                      f"dataset moves it to {QUARANTINE}/ and runs its trials again)",
+                      CorruptResultWarning, stacklevel=3)
+
+
+def _quarantine(bad) -> list[Path]:
+    """Move the bad files to their dataset's ``quarantine/`` (the caller holds the lock)."""
+    moved = []
+    for f, why in bad:
+        folder = f.parent / QUARANTINE
+        folder.mkdir(exist_ok=True)
+        dest = folder / f.name
+        n = 1
+        while dest.exists():  # a name quarantined before (a file copied back in by hand)
+            dest, n = folder / f"{f.name}.{n}", n + 1
+        os.replace(f, dest)
+        _fsync_dir(f.parent)
+        warnings.warn(f"{f}: not a readable result file ({why}); moved to {dest}, its trials "
+                      f"run again", CorruptResultWarning, stacklevel=3)
+        moved.append(dest)
+    return moved
+
+
+def finished_keys(path: str | Path) -> set[str]:
+    """The keys of the trials stored in the dataset at ``path`` (empty if there is none).
+
+    A file that cannot be read is skipped with a :class:`CorruptResultWarning` (its trials
+    are not finished); the dataset is not changed."""
+    tables, bad = _read_tables(Path(path), ["trial_id"])
+    _skip(bad)
+    return {k for _, t in tables for k in t.column("trial_id").to_pylist()}
 
 
 def load_results(path: str | Path):
     """The dataset at ``path`` as a ``pandas.DataFrame``, one row per trial (repeated keys
-    dropped), sorted by ``config_id`` then ``seed``."""
-    import pandas as pd
-    import pyarrow.parquet as pq
+    dropped), sorted by ``config_id`` then ``seed``.
 
-    path = Path(path)
-    files = _data_files(path) if path.is_dir() else []
-    if not files:
-        return pd.DataFrame()
-    frames = [pq.read_table(f).to_pandas() for f in files]
+    A file that cannot be read is skipped with a :class:`CorruptResultWarning`; the dataset
+    is not changed (a sweep on it moves the file to ``quarantine/`` and reruns its trials)."""
+    tables, bad = _read_tables(Path(path))
+    _skip(bad)
+    return _frame(tables)
+
+
+def _frame(tables):
+    import pandas as pd
+
+    frames = [t.to_pandas() for _, t in tables]
     frames = [f for f in frames if len(f)]
+    if not frames:
+        return pd.DataFrame()
     df = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
     df = df.drop_duplicates("trial_id", keep="first")
     return df.sort_values(["config_id", "seed"], kind="stable").reset_index(drop=True)
 
 
 def compact(path: str | Path) -> Path | None:
-    """Merge the dataset's files into one (written atomically before the old ones go)."""
+    """Merge the dataset's files into one (written atomically before the old ones go).
+
+    A writer: call it only while no sweep writes to the dataset (:func:`run_sweep` calls it
+    under the dataset's lock). A file that cannot be read is moved to ``quarantine/`` with a
+    :class:`CorruptResultWarning`, never deleted."""
     path = Path(path)
-    files = _data_files(path)
-    if len(files) <= 1:
-        return files[0] if files else None
-    df = load_results(path)
-    merged = _write_atomic(path, df.to_dict("records"), prefix="compacted")
-    for f in files:
+    tables, bad = _read_tables(path)
+    _quarantine(bad)
+    if len(tables) <= 1:
+        return tables[0][0] if tables else None
+    merged = _write_atomic(path, _frame(tables).to_dict("records"), prefix="compacted")
+    for f, _ in tables:
         f.unlink()
     _fsync_dir(path)
     return merged
@@ -482,6 +557,8 @@ class SweepReport:
         ran: run and stored now.
         errors: (trial key, seed, message) of the trials whose task raised (not stored: a
             later run retries them).
+        quarantined: the dataset's files that could not be read, as moved to
+            ``out/quarantine/`` (their trials were not skipped: they ran again).
         wall_time_s: wall time of this run.
     """
 
@@ -490,6 +567,7 @@ class SweepReport:
     skipped: int
     ran: int = 0
     errors: list[tuple[str, int, str]] = field(default_factory=list)
+    quarantined: list[Path] = field(default_factory=list)
     wall_time_s: float = 0.0
 
     @property
@@ -501,31 +579,49 @@ def run_sweep(spec: SweepSpec, *, progress: bool | None = None, client=None) -> 
     """Run the trials of ``spec`` that its dataset does not hold yet; append each finished
     batch to it; compact it when the sweep is complete.
 
+    A file of the dataset that cannot be read is moved to ``out/quarantine/`` (listed in
+    :attr:`SweepReport.quarantined`, with a :class:`CorruptResultWarning`) and its trials run
+    again. With local worker processes (``spec.workers`` > 1), call it from a script under
+    ``if __name__ == "__main__":``: each worker imports the script again.
+
     Args:
         spec: the sweep.
         progress: show a tqdm bar (None: when stderr is a terminal).
         client: a ``distributed.Client`` to use (default: ``spec.scheduler``'s, or local
             processes).
+
+    Raises:
+        RuntimeError: another sweep holds the dataset's lock; a worker process died (the
+            message says the likely cause); or, in a worker importing a script, the script
+            calls this at its top level without the ``__main__`` guard.
     """
     t0 = time.perf_counter()
+    local_workers = client is None and spec.scheduler is None and spec.workers > 1
+    if local_workers:
+        _workers.guard_main("run_sweep")  # before the lock: a worker would find it held
     out = spec.out
     out.mkdir(parents=True, exist_ok=True)
     with _lock(out):
         for stale in out.glob(".tmp-*"):
             stale.unlink()  # a write a kill interrupted: the file was never renamed
-        done = finished_keys(out)
+        # every file read whole, not only trial_id: one kept here load_results can read too
+        tables, bad = _read_tables(out)
+        quarantined = _quarantine(bad)
+        done = {k for _, t in tables for k in t.column("trial_id").to_pylist()}
+        del tables
         trials = spec.trials()
         todo = [t for t in trials if t.key not in done]
-        report = SweepReport(out=out, total=len(trials), skipped=len(trials) - len(todo))
+        report = SweepReport(out=out, total=len(trials), skipped=len(trials) - len(todo),
+                             quarantined=quarantined)
         bar = _bar(len(trials), report.skipped, progress)
         try:
             if todo:
-                if client is not None or spec.scheduler is not None:
-                    batches = _run_dask(todo, client, spec.scheduler)
-                elif spec.workers == 1:
-                    batches = _run_inline(todo)
-                else:
+                if local_workers:
                     batches = _run_local(todo, spec.workers)
+                elif client is not None or spec.scheduler is not None:
+                    batches = _run_dask(todo, client, spec.scheduler)
+                else:
+                    batches = _run_inline(todo)
                 for rows, errors in batches:
                     if rows:
                         _write_atomic(out, rows)
@@ -563,33 +659,41 @@ def _run_inline(todo):
 
 
 def _run_local(todo, workers):
-    """Local processes (spawned: each imports screwsim afresh), a bounded queue in flight."""
+    """Local processes (spawned: each imports screwsim afresh; they die with this one), a
+    bounded queue in flight. A worker that dies ends the sweep with an error that says why
+    it likely did; the rows finished before are stored (a rerun resumes)."""
     import concurrent.futures as cf
-    import multiprocessing as mp
+    from concurrent.futures.process import BrokenProcessPool
 
     pending = iter(todo)
-    with cf.ProcessPoolExecutor(max_workers=workers,
-                                mp_context=mp.get_context("spawn")) as pool:
+    with _workers.process_pool(workers) as pool:
         running = {}
-        for t in itertools.islice(pending, 2 * workers):
-            running[pool.submit(_run_trial_task, t)] = t
+        broken = None
         try:
-            while running:
+            for t in itertools.islice(pending, 2 * workers):
+                running[pool.submit(_run_trial_task, t)] = t
+            while running and broken is None:
                 finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
                 rows, errors = [], []
                 for f in finished:
                     t = running.pop(f)
                     try:
                         rows.append(f.result())
+                    except BrokenProcessPool as e:  # every trial in flight is lost
+                        broken = e
                     except Exception as e:  # noqa: BLE001  (reported, the sweep goes on)
                         errors.append(_error(t, e))
-                    nxt = next(pending, None)
+                    nxt = next(pending, None) if broken is None else None
                     if nxt is not None:
                         running[pool.submit(_run_trial_task, nxt)] = nxt
                 yield rows, errors
+        except BrokenProcessPool as e:  # from submit: the pool broke between two waits
+            broken = e
         finally:
             for f in running:
                 f.cancel()
+        if broken is not None:
+            raise _workers.explain_broken_pool(broken, "run_sweep") from broken
 
 
 def _run_dask(todo, client, scheduler):

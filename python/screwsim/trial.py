@@ -446,16 +446,21 @@ def run_trials(seeds: Iterable[int], *, task: str = "hold", workers: int = 1,
                 print(f"\rtrials {i + 1}/{len(jobs)}", end="", flush=True)
     else:
         import concurrent.futures as cf
-        import multiprocessing as mp
+        from concurrent.futures.process import BrokenProcessPool
 
-        ctx = mp.get_context("spawn")
+        from . import _workers
+
+        _workers.guard_main("run_trials")  # in a worker re-importing an unguarded script
         rows = [None] * len(jobs)
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futures = {pool.submit(_run_row, j): i for i, j in enumerate(jobs)}
-            for n, f in enumerate(cf.as_completed(futures)):
-                rows[futures[f]] = f.result()
-                if progress:
-                    print(f"\rtrials {n + 1}/{len(jobs)}", end="", flush=True)
+        with _workers.process_pool(workers) as pool:  # its workers die with this process
+            try:
+                futures = {pool.submit(_run_row, j): i for i, j in enumerate(jobs)}
+                for n, f in enumerate(cf.as_completed(futures)):
+                    rows[futures[f]] = f.result()
+                    if progress:
+                        print(f"\rtrials {n + 1}/{len(jobs)}", end="", flush=True)
+            except BrokenProcessPool as e:
+                raise _workers.explain_broken_pool(e, "run_trials") from e
     if progress:
         print()
     return pd.DataFrame(rows)
