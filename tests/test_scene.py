@@ -120,20 +120,20 @@ def test_iso_metric_sizes_are_one_parameter_away():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"screw": dict(head_radius=-0.008)}, "head_radius must be a finite number in (0"),
-        ({"screw": dict(pitch=float("nan"))}, "pitch must be a finite number in (0"),
+        ({"screw": dict(head_radius=-0.008)}, "head_radius must be a finite number in [0.00075, 0.1]"),
+        ({"screw": dict(pitch=float("nan"))}, "pitch must be a finite number in [0.0001, 0.01]"),
         ({"screw": dict(slot_width=0.02)}, "slot_width must be less than the head diameter"),
         ({"screw": dict(slot_depth=0.01)}, "slot_depth must be in (0, head_height"),
         ({"screw": dict(minor_radius=0.006)}, "minor_radius must be in (0, major_radius"),
         ({"head_position": (0.3, float("inf"), 0.4)}, "head_position must be finite"),
         ({"head_position": (0.3, 0.4)}, "head_position must have shape (3,)"),
         ({"drive_angle": float("nan")}, "drive_angle must be a finite number"),
-        ({"timestep": 0.0}, "timestep must be a finite number in (0.0, 0.001]"),
-        ({"timestep": -1e-3}, "timestep must be a finite number in (0.0, 0.001]"),
+        ({"timestep": 0.0}, "timestep must be a finite number in [1e-05, control_period=0.001]"),
+        ({"timestep": -1e-3}, "timestep must be a finite number in [1e-05, control_period=0.001]"),
         ({"timestep": 3e-4}, "timestep must divide control_period"),
         ({"tilt": 1.0}, "tilt must be a finite number in [0.0, 0.7853981633974483]"),
         ({"tool": dict(blade_thickness=0.0021)}, "tool.blade_thickness must be less than"),
-        ({"tool": dict(edge_radius=-1.0)}, "edge_radius must be a finite number in (0"),
+        ({"tool": dict(edge_radius=-1.0)}, "edge_radius must be a finite number in [1e-06, 0.05]"),
     ],
 )
 def test_bad_scene_parameters_raise_value_error_naming_the_parameter(kwargs, message):

@@ -13,17 +13,19 @@ from numbers import Real
 import numpy as np
 
 
-def real(name: str, value, *, low=None, high=None, low_open=False, high_open=False) -> float:
+def real(name: str, value, *, low=None, high=None, low_open=False, high_open=False,
+         where: str | None = None) -> float:
     """Return ``value`` as a float after checking it is a finite real in the range.
 
-    ``low``/``high`` are inclusive bounds unless ``low_open``/``high_open``.
+    ``low``/``high`` are inclusive bounds unless ``low_open``/``high_open``; ``where`` (e.g.
+    ``"[0, screw.length=0.02]"``) names a range that another parameter sets.
     """
     if isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
     v = float(value)
     lo = "(" if low_open else "["
     hi = ")" if high_open else "]"
-    rng = f"{lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
+    rng = where or f"{lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
     ok = math.isfinite(v)
     if ok and low is not None:
         ok = v > low if low_open else v >= low
@@ -63,3 +65,35 @@ def vector(name: str, value, size: int) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {a.tolist()}")
     return a
+
+
+def boolean(name: str, value) -> bool:
+    """A bool (or NumPy bool): not a truthy string or number."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {value!r}")
+    return bool(value)
+
+
+def instance(name: str, value, cls: type, *, optional: bool = True):
+    """``value`` if it is a ``cls`` (or None when ``optional``), else a TypeError."""
+    if value is None and optional:
+        return None
+    if not isinstance(value, cls):
+        allowed = f"a {cls.__name__}" + (" or None" if optional else "")
+        raise TypeError(f"{name} must be {allowed}, got {type(value).__name__}")
+    return value
+
+
+def optional_integer(name: str, value, *, low=None, high=None) -> int | None:
+    """None, or an int within inclusive bounds."""
+    return None if value is None else integer(name, value, low=low, high=high)
+
+
+def unknown(what: str, key: str, valid) -> TypeError:
+    """The error for an unknown keyword ``key`` among ``valid``, with a "did you mean"."""
+    import difflib
+
+    valid = sorted(valid)
+    close = difflib.get_close_matches(str(key), valid, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return TypeError(f"{what} has no option {key!r}{hint} (valid: {', '.join(valid) or 'none'})")

@@ -1001,6 +1001,13 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, UsageError) as e:
         print(f"screwsim {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except (ValueError, TypeError) as e:  # bad input the API refused (it names the parameter)
+        if os.environ.get("SCREWSIM_TRACEBACK"):
+            raise
+        msg = " ".join(str(e).split())
+        print(f"screwsim {args.command}: error: {msg} (SCREWSIM_TRACEBACK=1 shows where)",
+              file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"screwsim {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -297,6 +297,15 @@ class TrialConfig:
             if isinstance(val, float) and not math.isfinite(val):
                 raise ConfigError(f"options.{name} must be finite, got {val!r}",
                                   key=f"options.{name}")
+        for name, val in opts.items():  # the task's own schema: ranges
+            try:
+                _trial.check_task_options(self.task, {name: val})
+            except (TypeError, ValueError) as e:
+                raise _qualify("options.", e, [name]) from None
+        try:
+            _trial.check_sensor(self.sensor, self.scene)
+        except ValueError as e:
+            raise ConfigError(str(e), key="sensor.latency") from None
         object.__setattr__(self, "options", MappingProxyType(dict(sorted(opts.items()))))
 
     # -- building ------------------------------------------------------------------------

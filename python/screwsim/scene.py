@@ -53,6 +53,13 @@ def models_dir() -> Path:
     return Path(__file__).resolve().parents[2] / "models"
 
 
+#: The range of ToolSpec's fields by kind (the name's last word): a hand tool on an iiwa
+#: (14 kg payload), parts from 0.1 mm to 0.5 m (m), radii from 1 um to 50 mm (m), masses from
+#: 0.1 g to 5 kg; below these MuJoCo refuses the geoms or the inertias.
+_TOOL_BOUNDS = {"width": (1e-4, 0.05), "thickness": (1e-4, 0.02), "length": (1e-4, 0.5),
+                "radius": (1e-6, 0.05), "mass": (1e-4, 5.0), "height": (1e-4, 0.1)}
+
+
 @dataclass(frozen=True)
 class ToolSpec:
     """F/T sensor and flat-blade screwdriver (SI units).
@@ -92,7 +99,8 @@ class ToolSpec:
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
-            v.positive(f.name, getattr(self, f.name))
+            low, high = _TOOL_BOUNDS[f.name.rsplit("_", 1)[-1]]
+            v.real(f.name, getattr(self, f.name), low=low, high=high)
         if not 2 * self.edge_radius < self.blade_thickness:
             raise ValueError(f"edge_radius must be less than blade_thickness/2 = "
                              f"{self.blade_thickness / 2}, got {self.edge_radius}")
@@ -123,7 +131,7 @@ class SceneConfig:
             centred in the free play, so the actual gap (:attr:`Scene.premount_gap`) differs
             from it by at most half a pitch.
         tilt: tool tilt eta about the tool's y axis for the initial posture (rad), [0, pi/4].
-        timestep: physics time step (s), in (0, control_period]; control_period must be an
+        timestep: physics time step (s), in [1e-5, control_period]; control_period must be an
             integer multiple of it.
         control_period: controller period (s); the paper's controllers run at 1 kHz.
         contact_friction: Coulomb friction between blade, head and substrate (applied by the
@@ -141,7 +149,8 @@ class SceneConfig:
         thread_refine: the thread model's refinement K (``ThreadModel(refine=...)``; 1: plain
             sections).
         hole_scale: hole radii / screw radii (paper: 1.07).
-        hole_depth: threaded depth of the hole (m); default: the screw length + 5 mm.
+        hole_depth: threaded depth of the hole (m), from the screw's length to 0.1 m more;
+            default: the screw length + 5 mm.
         screw_damping: viscous damping of the screw's translations relative to the substrate
             (N s/m), integrated implicitly; it keeps the explicit thread stiffness stable at
             the 0.5 ms step (see docs/MODEL.md).
@@ -181,10 +190,13 @@ class SceneConfig:
                            tuple(v.vector("head_position", self.head_position, 3)))
         v.real("drive_angle", self.drive_angle, low=-1e3, high=1e3)
         v.real("hole_phase", self.hole_phase, low=-1e3, high=1e3)
-        v.real("premount_gap", self.premount_gap, low=0.0, high=self.screw.length)
+        v.real("premount_gap", self.premount_gap, low=0.0, high=self.screw.length,
+               where=f"[0, screw.length={self.screw.length}]")
         v.real("tilt", self.tilt, low=0.0, high=math.pi / 4)
         v.real("control_period", self.control_period, low=1e-4, high=0.01)
-        v.real("timestep", self.timestep, low=0.0, low_open=True, high=self.control_period)
+        # below 10 us a second of simulation takes hours: no physics here needs it
+        v.real("timestep", self.timestep, low=1e-5, high=self.control_period,
+               where=f"[1e-05, control_period={self.control_period}]")
         ratio = self.control_period / self.timestep
         if abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(f"timestep must divide control_period={self.control_period} "
@@ -195,16 +207,21 @@ class SceneConfig:
         if self.tool.blade_thickness >= self.screw.slot_width:
             raise ValueError(f"tool.blade_thickness must be less than screw.slot_width="
                              f"{self.screw.slot_width}, got {self.tool.blade_thickness}")
-        v.positive("thread_stiffness", self.thread_stiffness)
+        # beyond 1e14 N/m^3 the explicit thread diverges at the default step (a labelled
+        # failure); 1e16 is the most a trial accepts
+        v.real("thread_stiffness", self.thread_stiffness, low=0.0, low_open=True, high=1e16)
         v.real("thread_friction", self.thread_friction, low=0.0, high=2.0)
         v.real("spin_slip_velocity", self.spin_slip_velocity, low=1e-9, high=1e-3)
         v.integer("thread_sections", self.thread_sections, low=4, high=4096)
         v.integer("thread_refine", self.thread_refine, low=1, high=64)
         v.real("hole_scale", self.hole_scale, low=1.0, low_open=True, high=1.2)
         if self.hole_depth is not None:
-            v.real("hole_depth", self.hole_depth, low=self.screw.length)
-        v.real("screw_damping", self.screw_damping, low=0.0)
-        v.real("screw_tilt_damping", self.screw_tilt_damping, low=0.0)
+            v.real("hole_depth", self.hole_depth, low=self.screw.length,
+                   high=self.screw.length + 0.1,
+                   where=f"[screw.length, screw.length + 0.1] = [{self.screw.length}, "
+                         f"{self.screw.length + 0.1}]")
+        v.real("screw_damping", self.screw_damping, low=0.0, high=1e6)
+        v.real("screw_tilt_damping", self.screw_tilt_damping, low=0.0, high=1e3)
 
     @property
     def substeps(self) -> int:

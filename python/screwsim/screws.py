@@ -34,6 +34,17 @@ ISO_CHEESE_HEAD = {
 }
 
 
+#: The range of each ScrewSpec field: machine screws from M1 to M100 (ISO 261 spans pitches
+#: 0.25-6 mm, diameters 1-100 mm), shanks 1 mm to 0.3 m, and materials from plastics
+#: (~900 kg/m^3) to tungsten (19300 kg/m^3). Outside these the scene's meshes and contacts are
+#: not meant to work (a 1e6 m shank defeats MuJoCo's mesh compiler).
+_BOUNDS = {
+    "pitch": (0.1e-3, 10e-3), "major_radius": (0.5e-3, 0.05), "minor_radius": (0.25e-3, 0.05),
+    "length": (1e-3, 0.3), "head_radius": (0.75e-3, 0.1), "head_height": (0.3e-3, 0.1),
+    "slot_width": (0.1e-3, 0.05), "slot_depth": (0.1e-3, 0.1), "density": (500.0, 25000.0),
+}
+
+
 @dataclass(frozen=True)
 class ScrewSpec:
     """Geometry of a slotted cheese-head screw (SI units).
@@ -63,9 +74,10 @@ class ScrewSpec:
     density: float = STEEL_DENSITY
 
     def __post_init__(self):
-        for f in ("pitch", "major_radius", "minor_radius", "length", "head_radius",
-                  "head_height", "slot_width", "slot_depth", "density"):
-            v.positive(f, getattr(self, f))
+        if not isinstance(self.name, str):
+            raise TypeError(f"name must be a string, got {type(self.name).__name__}")
+        for f, (low, high) in _BOUNDS.items():
+            v.real(f, getattr(self, f), low=low, high=high)
         if not self.minor_radius < self.major_radius:
             raise ValueError(
                 f"minor_radius must be in (0, major_radius={self.major_radius}), "

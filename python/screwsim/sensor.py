@@ -31,16 +31,29 @@ from . import _validate as v
 __all__ = ["SensorConfig"]
 
 
+#: The largest magnitude of each fault, where a larger one makes no sense: the F/T sensor's
+#: rated range (ATI Mini45 SI-580-20: 580 N, 20 N m; a fault beyond its whole range is no
+#: longer a sensor), and for the encoders 0.1 rad and 10 rad/s.
+FAULT_LIMITS = {
+    "force_noise": 580.0, "torque_noise": 20.0, "force_bias": 580.0, "torque_bias": 20.0,
+    "force_drift": 580.0, "torque_drift": 20.0, "force_resolution": 580.0,
+    "torque_resolution": 20.0, "joint_noise": 0.1, "joint_velocity_noise": 10.0,
+}
+
+
 def _axes(name: str, value, n: int, *, signed: bool = False) -> tuple[float, ...]:
-    """A scalar (the same on every axis) or n values; finite, and >= 0 unless signed."""
+    """A scalar (the same on every axis) or n values; finite, within +- FAULT_LIMITS[name],
+    and >= 0 unless signed."""
+    high = FAULT_LIMITS[name]
+    low = -high if signed else 0.0
     if isinstance(value, bool):
         raise TypeError(f"{name} must be a number or a sequence of {n} numbers, got bool")
     if np.ndim(value) == 0:
-        x = v.real(name, value) if signed else v.real(name, value, low=0.0)
+        x = v.real(name, value, low=low, high=high)
         return (x,) * n
     a = v.vector(name, value, n)
-    if not signed and np.any(a < 0):
-        raise ValueError(f"{name} must be >= 0 on every axis, got {a.tolist()}")
+    if np.any(a < low) or np.any(a > high):
+        raise ValueError(f"{name} must be in [{low}, {high}] on every axis, got {a.tolist()}")
     return tuple(float(x) for x in a)
 
 
@@ -112,7 +125,9 @@ class SensorConfig:
         if not (float(tau) > 0.0):  # also rejects nan
             raise ValueError(f"drift_time_constant must be > 0 (inf: a random walk), got {tau!r}")
         set_(self, "drift_time_constant", float(tau))
-        set_(self, "filter_cutoff", v.real("filter_cutoff", self.filter_cutoff, low=0.0))
+        # above 1e5 Hz the sensor's own filter is no filter at a 1 kHz read-out
+        set_(self, "filter_cutoff", v.real("filter_cutoff", self.filter_cutoff, low=0.0,
+                                           high=1e5))
         set_(self, "latency", v.real("latency", self.latency, low=0.0, high=1.0))
         set_(self, "dropout", v.real("dropout", self.dropout, low=0.0, high=1.0, high_open=True))
 

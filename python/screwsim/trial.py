@@ -27,6 +27,7 @@ process or the number of workers; :meth:`TrialResult.digest` (the ``digest`` col
 
 from __future__ import annotations
 
+import collections
 import hashlib
 import math
 import struct
@@ -41,6 +42,15 @@ from .scene import SceneConfig, build_scene
 from .sensor import SensorConfig
 
 TASKS: dict[str, Callable] = {}
+
+
+#: The iiwa14's shoulder (joint 2's axis) in the base frame {w} (m), and the farthest a head
+#: may be from it: the arm's 0.82 m from shoulder to flange plus the 0.30 m tool, rounded up.
+#: Inside that the tool-down postures reach roughly 0.3-0.6 m in front of the base at heights
+#: 0.3-0.5 m (the default workspace's neighbourhood); a head the arm cannot reach in the
+#: task's start posture stops the trial with a ValueError naming ``head_center``.
+SHOULDER = (0.0, 0.0, 0.36)
+REACH = 1.2
 
 
 @dataclass(frozen=True)
@@ -81,8 +91,14 @@ class ProtocolConfig:
 
     def __post_init__(self):
         object.__setattr__(self, "head_center",
-                           tuple(v.vector("head_center", self.head_center, 3)))
+                           tuple(float(x) for x in v.vector("head_center", self.head_center, 3)))
         v.real("cube_size", self.cube_size, low=0.0, high=0.2)
+        far = math.dist(self.head_center, SHOULDER) + self.cube_size * math.sqrt(3) / 2
+        if far > REACH:
+            raise ValueError(
+                f"head_center must keep the cube of heads within {REACH} m of the arm's "
+                f"shoulder {SHOULDER} m (its reach with the tool), got {list(self.head_center)} "
+                f"with cube_size {self.cube_size}: the farthest head is {far:.3f} m away")
         if self.drive_angle is not None:
             v.real("drive_angle", self.drive_angle, low=-1e3, high=1e3)
         if self.hole_phase is not None:
@@ -131,6 +147,21 @@ class TrialSetup:
                          tool=cfg.tool, substrate=self.head_estimate - below * axis,
                          error_bound=self.error_bound, height_error=self.height_error,
                          substrate_error=self.height_error + cfg.screw.pitch / 2)
+
+
+def _start_posture(setup: TrialSetup, model, p, R, **kw) -> np.ndarray:
+    """:func:`~screwsim.kinematics.solve_ik` for a task's start posture; a head the arm cannot
+    reach that way is a ValueError naming ``head_center``."""
+    from .kinematics import solve_ik
+
+    try:
+        return solve_ik(model, p, R, **kw)
+    except ValueError as e:
+        head = np.round(setup.scene.head_position, 4).tolist()
+        raise ValueError(
+            f"head_center: the head drawn for seed {setup.seed} at {head} m is out of the "
+            f"arm's reach in the task's start posture ({e}); move protocol.head_center or "
+            f"shrink protocol.cube_size") from None
 
 
 def draw_setup(seed: int, protocol: ProtocolConfig, scene: SceneConfig,
@@ -329,9 +360,110 @@ def signals_digest(signals: dict[str, np.ndarray]) -> str:
 
 
 def _check_inject(inject) -> None:
-    if inject is not None and not callable(inject):
-        raise TypeError(f"inject must be None or a callable (a fault-injection hook), got "
-                        f"{type(inject).__name__}")
+    _inject_option("inject", inject)
+
+
+# ---- task options: one schema per task, checked before the trial starts ----------------------
+
+#: The longest trial a task option may ask for (simulated s): a fastening takes ~20-60 s; the
+#: logs of an hour at 1 kHz (decimated 10x) take ~200 MB.
+MAX_TRIAL_TIME = 3600.0
+
+
+def _inject_option(name, value):
+    if value is not None and not callable(value):
+        raise TypeError(f"{name} must be None or a callable (a fault-injection hook), got "
+                        f"{type(value).__name__}")
+    return value
+
+
+def _params_option(cls_name: str):
+    def check(name, value):
+        from . import skills
+
+        return v.instance(name, value, getattr(skills, cls_name))
+    return check
+
+
+def _record_every(name, value):
+    return v.integer(name, value, low=1, high=1000)
+
+
+def _record_states(name, value):
+    return v.optional_integer(name, value, low=1, high=1_000_000)
+
+
+def _trial_time(name, value):
+    return v.real(name, value, low=0.0, low_open=True, high=MAX_TRIAL_TIME)
+
+
+#: Per task, its keyword options and their checks: ``check(name, value)`` returns the value
+#: (normalized) or raises ValueError / TypeError naming the option and its allowed range. A
+#: task registered in TASKS without an entry here has its signature's names checked only.
+TASK_OPTIONS: dict[str, dict[str, Callable]] = {
+    "hold": {"duration": _trial_time, "inject": _inject_option,
+             "record_states": _record_states},
+    "mount": {"params": _params_option("MountParams"), "record_every": _record_every,
+              "record_states": _record_states},
+    "drive": {"iterations": lambda n, x: v.integer(n, x, low=1, high=100),
+              "to_seat": v.boolean, "params": _params_option("DriveParams"),
+              "record_every": _record_every, "record_states": _record_states,
+              "inject": _inject_option},
+    "fasten": {"mount_params": _params_option("MountParams"),
+               "drive_params": _params_option("DriveParams"), "record_every": _record_every,
+               "time_limit": _trial_time, "record_states": _record_states},
+}
+
+
+def task_option_names(task: str) -> list[str]:
+    """The keyword options ``task`` takes (from its function's signature)."""
+    import inspect
+
+    params = list(inspect.signature(TASKS[task]).parameters.values())[1:]
+    return [p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
+
+
+def check_task(task) -> str:
+    """``task`` if it names a registered task, else a TypeError / ValueError."""
+    if not isinstance(task, str):
+        raise TypeError(f"task must be a string, one of {sorted(TASKS)}; got "
+                        f"{type(task).__name__}")
+    if task not in TASKS:
+        import difflib
+
+        close = difflib.get_close_matches(task, sorted(TASKS), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ValueError(f"task must be one of {sorted(TASKS)}, got {task!r}{hint}")
+    return task
+
+
+def check_task_options(task: str, options: dict) -> dict:
+    """The options of a trial of ``task``, checked against its schema (:data:`TASK_OPTIONS`)
+    before anything runs: unknown names are refused with a "did you mean", values out of
+    range or of the wrong type raise ValueError / TypeError naming the option."""
+    check_task(task)
+    names = task_option_names(task)
+    schema = TASK_OPTIONS.get(task, {})
+    out = {}
+    for name, value in options.items():
+        if name not in names:
+            raise v.unknown(f"task {task!r}", name, names)
+        out[name] = schema[name](name, value) if name in schema else value
+    return out
+
+
+def check_sensor(sensor, scene: SceneConfig):
+    """``sensor`` (a SensorConfig or None) checked against the scene it runs in: its latency
+    must be a whole number of the scene's control periods."""
+    v.instance("sensor", sensor, SensorConfig)
+    if sensor is not None:
+        try:
+            sensor.latency_ticks(scene.control_period)
+        except ValueError:
+            raise ValueError(f"sensor.latency must be a whole number of control periods "
+                             f"(scene.control_period = {scene.control_period} s), got "
+                             f"{sensor.latency}") from None
+    return sensor
 
 
 def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None,
@@ -347,7 +479,7 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None,
     Metrics use the truth.
     """
     from . import _core
-    from .kinematics import solve_ik, tool_down
+    from .kinematics import tool_down
     from .sim import Simulation
 
     _check_inject(inject)
@@ -356,7 +488,7 @@ def _task_hold(setup: TrialSetup, *, duration: float = 0.5, inject=None,
     sim = Simulation(scene)
     p = setup.head_estimate + [0.0, 0.0, 0.02]
     R = tool_down(tilt=scene.config.tilt)
-    sim.reset(solve_ik(scene.model, p, R))
+    sim.reset(_start_posture(setup, scene.model, p, R))
     setup.apply_sensor(sim)
     if inject is not None:
         inject(sim, setup)
@@ -405,18 +537,21 @@ def run_trial(*, seed: int, task: str = "hold", protocol: ProtocolConfig | None 
         **task_options: passed to the task.
     """
     seed = v.integer("seed", seed, low=0)
-    if task not in TASKS:
-        raise ValueError(f"task must be one of {sorted(TASKS)}, got {task!r}")
-    protocol = ProtocolConfig() if protocol is None else protocol
-    scene = SceneConfig() if scene is None else scene
-    if not isinstance(protocol, ProtocolConfig):
-        raise TypeError(f"protocol must be a ProtocolConfig, got {type(protocol).__name__}")
-    if not isinstance(scene, SceneConfig):
-        raise TypeError(f"scene must be a SceneConfig, got {type(scene).__name__}")
-    if sensor is not None and not isinstance(sensor, SensorConfig):
-        raise TypeError(f"sensor must be a SensorConfig or None, got {type(sensor).__name__}")
+    protocol, scene, sensor, task_options = _check_trial(task, protocol, scene, sensor,
+                                                         task_options)
     setup = draw_setup(seed, protocol, scene, sensor)
     return TASKS[task](setup, **task_options)
+
+
+def _check_trial(task, protocol, scene, sensor, options):
+    """Everything of a trial but its seed, checked before it runs (defaults filled in)."""
+    check_task(task)
+    protocol = ProtocolConfig() if protocol is None else \
+        v.instance("protocol", protocol, ProtocolConfig, optional=False)
+    scene = SceneConfig() if scene is None else \
+        v.instance("scene", scene, SceneConfig, optional=False)
+    sensor = check_sensor(sensor, scene)
+    return protocol, scene, sensor, check_task_options(task, options)
 
 
 def _run_row(args) -> dict:
@@ -432,11 +567,25 @@ def run_trials(seeds: Iterable[int], *, task: str = "hold", workers: int = 1,
     row per trial (:meth:`TrialResult.row`, with its ``digest``), in the order of ``seeds``.
     Deterministic per seed whatever the number of workers. ``protocol``, ``scene``, ``sensor``
     and ``task_options`` as for :func:`run_trial` (picklable, for workers > 1). A trial that
-    diverges is a row with ``failure="diverged"``; the sweep carries on."""
+    diverges is a row with ``failure="diverged"``; the sweep carries on. Everything is
+    checked before the first trial starts (seeds distinct ints >= 0, the task and its options).
+
+    With ``workers > 1`` the trials run in spawned processes, which import the calling script
+    again: in a script, call it under ``if __name__ == "__main__":`` (without the guard it
+    raises a RuntimeError that says so). The workers die with this process, even killed."""
     import pandas as pd
 
+    if isinstance(seeds, str | bytes) or not isinstance(seeds, Iterable):
+        raise TypeError(f"seeds must be an iterable of ints >= 0 (e.g. range(20)), got "
+                        f"{type(seeds).__name__}")
     seeds = [v.integer("seed", s, low=0) for s in seeds]
+    dup = sorted(s for s, n in collections.Counter(seeds).items() if n > 1)
+    if dup:
+        raise ValueError(f"seeds must be distinct (a seed is one trial), got repeated {dup[:10]}")
     workers = v.integer("workers", workers, low=1, high=256)
+    v.boolean("progress", progress)
+    protocol, scene, sensor, task_options = _check_trial(task, protocol, scene, sensor,
+                                                         task_options)
     jobs = [(s, task, protocol, scene, sensor, task_options) for s in seeds]
     if workers == 1 or len(jobs) <= 1:
         rows = []
@@ -580,7 +729,6 @@ def _task_mount(setup: TrialSetup, *, params=None, record_every: int = 10,
 def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.0):
     """The mounting skill on a fresh scene: (scene, recorder, knowledge, failure, metrics)."""
     from . import _core
-    from .kinematics import solve_ik
     from .skills import Mounter, MountParams, Recorder, SkillAbort
 
     if params is None:
@@ -599,7 +747,7 @@ def _mount(setup: TrialSetup, params, record_every: int, time_limit: float = 60.
     # paper's workspace every such posture keeps >= 2.3 % of each joint's range)
     d0 = np.array([-1.0, 0.0, 0.0])
     R0 = mounter.pass_pose(d0, +1)
-    q0 = solve_ik(m, kn.head_estimate + 0.015 * kn.axis, R0, offset=kn.corner)
+    q0 = _start_posture(setup, m, kn.head_estimate + 0.015 * kn.axis, R0, offset=kn.corner)
     import mujoco
 
     mujoco.mj_resetData(m, d)
@@ -812,7 +960,10 @@ def _inserted_posture(scene, kn, margin: float = 0.15):
         if q[6] > -JOINT7_LIMIT + margin and (best is None or room > best[0]):
             best = (room, q)
     if best is None:
-        raise RuntimeError("no inserted posture within the joint limits")
+        head = np.round(cfg.head_position, 4).tolist()
+        raise ValueError(f"head_center: the head drawn at {head} m is out of the arm's reach "
+                         f"inserted in its slot (no posture within the joint limits); move "
+                         f"protocol.head_center or shrink protocol.cube_size")
     return best[1]
 
 

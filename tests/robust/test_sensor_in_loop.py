@@ -221,18 +221,18 @@ def test_bad_sensor_configs_raise_clear_errors():
         (
             {"force_noise": -0.01},
             ValueError,
-            "force_noise must be a finite number in [0.0, inf], got -0.01",
+            "force_noise must be a finite number in [0.0, 580.0], got -0.01",
         ),
         ({"force_noise": (0.1, 0.1)}, ValueError, "force_noise must have shape (3,), got (2,)"),
         (
             {"torque_resolution": (0, -1e-3, 0)},
             ValueError,
-            "torque_resolution must be >= 0 on every axis, got [0.0, -0.001, 0.0]",
+            "torque_resolution must be in [0.0, 20.0] on every axis, got [0.0, -0.001, 0.0]",
         ),
         (
             {"force_bias": math.nan},
             ValueError,
-            "force_bias must be a finite number in [-inf, inf], got nan",
+            "force_bias must be a finite number in [-580.0, 580.0], got nan",
         ),
         (
             {"force_bias": True},
@@ -248,7 +248,7 @@ def test_bad_sensor_configs_raise_clear_errors():
         (
             {"filter_cutoff": -5.0},
             ValueError,
-            "filter_cutoff must be a finite number in [0.0, inf], got -5.0",
+            "filter_cutoff must be a finite number in [0.0, 100000.0], got -5.0",
         ),
         ({"latency": 1.5}, ValueError, "latency must be a finite number in [0.0, 1.0], got 1.5"),
         ({"dropout": 1.0}, ValueError, "dropout must be a finite number in [0.0, 1.0), got 1.0"),

@@ -39,6 +39,19 @@ from .._native import core as _core
 from .base import JOINT7_LIMIT, Knowledge, Recorder, SkillAbort
 
 
+#: Upper bounds of DriveParams' positive fields, where a larger value makes no physical sense
+#: for an iiwa turning a hand screwdriver: forces within what the arm may press on a part
+#: (N), torques within joint 7's 40 N m rating, speeds within 20 rad/s and 0.1 m/s, angles
+#: within a turn, lengths within 20 mm.
+_DRIVE_BOUNDS = {
+    "axial_force": 200.0, "speed": 20.0, "stroke": 2 * math.pi, "joint_margin": 1.0,
+    "lift": 0.02, "reset_speed": 20.0, "seat_torque": 1.0, "snug_torque": 40.0,
+    "target_torque": 40.0, "tighten_speed": 20.0, "fine_gap": 0.02,
+    "locate_angle": 2 * math.pi, "locate_speed": 20.0, "land_speed": 0.1,
+    "realign_angle": math.pi, "realign_lift": 0.02, "realign_force": 50.0,
+}
+
+
 @dataclass(frozen=True)
 class DriveParams:
     """Parameters of the driving skill (SI units).
@@ -131,13 +144,15 @@ class DriveParams:
     realign_force: float = 0.5
 
     def __post_init__(self):
-        for name in ("axial_force", "speed", "stroke", "joint_margin", "lift", "reset_speed",
-                     "seat_torque", "snug_torque", "target_torque", "tighten_speed",
-                     "fine_timestep", "fine_gap", "locate_angle", "locate_speed",
-                     "land_speed", "realign_angle", "realign_lift", "realign_force"):
-            v.positive(name, getattr(self, name))
+        for name, high in _DRIVE_BOUNDS.items():
+            v.real(name, getattr(self, name), low=0.0, low_open=True, high=high)
+        v.real("fine_timestep", self.fine_timestep, low=1e-5, high=1e-3)  # as SceneConfig's
         v.integer("max_strokes", self.max_strokes, low=1, high=1000)
-        offs = tuple(float(x) for x in self.realign_offsets)
+        try:
+            offs = tuple(float(x) for x in self.realign_offsets)
+        except (TypeError, ValueError):
+            raise TypeError(f"realign_offsets must be a sequence of offsets (m), got "
+                            f"{type(self.realign_offsets).__name__}") from None
         if not offs or not all(math.isfinite(x) and abs(x) <= 5e-3 for x in offs):
             raise ValueError("realign_offsets must be a non-empty sequence of offsets within "
                              f"+-5e-3 m, got {self.realign_offsets!r}")

@@ -61,6 +61,19 @@ from .localize import HeadLocalizer
 PFP = ("position", "position", "force", "position", "position", "position")
 
 
+#: Upper bounds of MountParams' positive fields, where a larger value makes no physical sense
+#: for a search on a screw head: forces within 100 N (N), speeds within 0.5 m/s and 10 rad/s,
+#: distances within 50 mm (m), torques within 1 N m, a compliance within 1e6 N/m.
+_MOUNT_BOUNDS = {
+    "approach_speed": 0.5, "creep_height": 0.05, "creep_speed": 0.05, "contact_force": 50.0,
+    "deep_in_slot": 0.01, "wedge_lean": 1.0, "normal_force": 50.0, "slide_speed": 0.1,
+    "in_slot_depth": 0.01, "probe_distance": 0.05, "rim_drop": 0.01, "rotate_speed": 10.0,
+    "seat_speed": 10.0, "seat_torque": 1.0, "seat_rotation": math.pi, "seat_force": 100.0,
+    "seat_hold_torque": 1.0, "rotate_compliance": 1e6, "hop_clearance": 0.05,
+    "probe_speed": 0.1, "move_speed": 0.5, "reorient_speed": 10.0,
+}
+
+
 @dataclass(frozen=True)
 class MountParams:
     """Parameters of the mounting skill (SI units).
@@ -151,13 +164,8 @@ class MountParams:
 
     def __post_init__(self):
         v.real("tilt", self.tilt, low=0.02, high=math.pi / 4)
-        for name in ("approach_speed", "creep_height", "creep_speed", "contact_force",
-                     "deep_in_slot", "wedge_lean",
-                     "normal_force", "slide_speed", "in_slot_depth", "probe_distance",
-                     "rim_drop", "rotate_speed", "seat_speed", "seat_torque", "seat_rotation",
-                     "seat_force", "seat_hold_torque", "rotate_compliance",
-                     "hop_clearance", "probe_speed", "move_speed", "reorient_speed"):
-            v.positive(name, getattr(self, name))
+        for name, high in _MOUNT_BOUNDS.items():
+            v.real(name, getattr(self, name), low=0.0, low_open=True, high=high)
         v.real("edge_angle", self.edge_angle, low=0.0, low_open=True, high=1.0)
         v.real("edge_direction_angle", self.edge_direction_angle, low=0.0, low_open=True,
                high=1.0)

@@ -1,0 +1,83 @@
+"""The bad inputs a new user tried (issue "No bad input passes silently"), each pinned to the
+error that names the parameter: through the API (ValueError / TypeError) and the CLI (one
+line, exit 2). The property-based tests in test_fuzz_api.py cover the rest of the space."""
+
+from __future__ import annotations
+
+import pytest
+import screwsim
+from screwsim import ScrewSpec, SensorConfig, cli
+from screwsim.skills import DriveParams
+from screwsim.trial import ProtocolConfig
+
+API = [
+    (lambda: screwsim.run_trial(seed=0, task="drive", iterations=0), ValueError, "iterations"),
+    (lambda: screwsim.run_trial(seed=0, task="drive", iterations=-3), ValueError, "iterations"),
+    (lambda: screwsim.run_trial(seed=0, task="drive", iterations=2.5), TypeError, "iterations"),
+    (lambda: screwsim.run_trial(seed=0, task="drive", to_seat="yes"), TypeError, "to_seat"),
+    (lambda: screwsim.run_trials([], task="nonexistent"), ValueError, "task"),
+    (lambda: screwsim.run_trials([1, 1]), ValueError, "seeds must be distinct"),
+    (lambda: screwsim.run_trials(None), TypeError, "seeds"),
+    (lambda: DriveParams(target_torque=1e9), ValueError, "target_torque"),
+    (lambda: SensorConfig(force_noise=1e12), ValueError, "force_noise"),
+    (lambda: screwsim.SceneConfig(drive_angle=1e300), ValueError, "drive_angle"),
+    (lambda: ProtocolConfig(drive_angle=1e300), ValueError, "drive_angle"),
+    (lambda: screwsim.run_trial(seed=0, task="mount", params=DriveParams()), TypeError,
+     "params must be a MountParams"),
+    (lambda: screwsim.run_trial(seed=0, task="drive", params="fast"), TypeError,
+     "params must be a DriveParams"),
+    (lambda: screwsim.run_trial(seed=0, task="drive", record_every=0), ValueError,
+     "record_every"),
+    (lambda: screwsim.run_trial(seed=0, task="drive", record_every=-5), ValueError,
+     "record_every"),
+    (lambda: screwsim.run_trial(seed=0, duration=1e12), ValueError, "duration"),
+    (lambda: screwsim.run_trial(seed=0, durration=0.1), TypeError, "did you mean 'duration'"),
+    (lambda: ProtocolConfig(head_center=(5.0, 0.0, 0.0)), ValueError, "head_center"),
+    (lambda: ScrewSpec(length=1e6), ValueError, "length"),
+    (lambda: screwsim.run_trial(seed=0, sensor=SensorConfig(latency=0.0055)), ValueError,
+     "sensor.latency"),
+]
+
+
+@pytest.mark.parametrize("call, error, words", API, ids=[w for *_, w in API])
+def test_the_api_refuses_it_naming_the_parameter(call, error, words):
+    with pytest.raises(error) as e:
+        call()
+    assert type(e.value) is error
+    assert words in str(e.value)
+
+
+def test_a_head_the_arm_cannot_reach_names_head_center():
+    """Within the reach bound but not reachable tool-down (1.3 m high: the flange would be at
+    1.6 m, above the arm's 1.31 m): the task's
+    start posture fails with a ValueError naming head_center, not a bare IK error."""
+    with pytest.raises(ValueError, match="head_center: the head drawn for seed 0"):
+        screwsim.run_trial(seed=0, duration=0.01,
+                           protocol=ProtocolConfig(head_center=(0.0, 0.0, 1.3), cube_size=0.0))
+
+
+CLI = [
+    ("sensor.latency=0.0055", "sensor.latency"),
+    ("options.duration=-1", "options.duration"),
+    ("options.duration=1e12", "options.duration"),
+    ("options.record_states=0", "options.record_states"),
+    ("scene.screw.length=1e6", "scene.screw.length"),
+    ("protocol.head_center.x=5", "head_center"),
+]
+
+
+@pytest.mark.parametrize("assignment, key", CLI, ids=[k for _, k in CLI])
+def test_the_cli_answers_one_line_naming_the_key_and_exit_2(assignment, key, capsys):
+    assert cli.main(["trial", "--seed", "0", "--set", assignment]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("screwsim trial: error: ") and key in err[0]
+
+
+@pytest.mark.parametrize("assignment, key", [("options.iterations=0", "options.iterations"),
+                                             ("options.record_every=0",
+                                              "options.record_every"),
+                                             ("options.to_seat=yes", "options.to_seat")])
+def test_the_cli_refuses_drive_options_out_of_range(assignment, key, capsys):
+    assert cli.main(["trial", "--seed", "0", "--task", "drive", "--set", assignment]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and key in err[0]
