@@ -1069,21 +1069,17 @@ def _task_drive(setup: TrialSetup, *, iterations: int = 3, to_seat: bool = False
 
 
 def _clamp_metrics(scene, d) -> dict:
-    """Ground truth at the end: the head's bearing load (sum of the bearing contacts' normal
-    forces) and the thread's axial force (the thread plugin's state)."""
+    """Ground truth at the end: the head's bearing load and the thread's axial force, both
+    from the thread plugin's state. (The bearing load is the sum of the bearing contacts'
+    normal forces of the last whole step, as the plugin stored them after it: a phase ends
+    after mj_step1, where the contacts are new and their constraint forces not yet solved,
+    so reading them with mj_contactForce there can give 0 N for a screw clamped at 250 N.)"""
     import mujoco
 
     m = scene.model
-    load = 0.0
-    f6 = np.zeros(6)
-    for i in range(d.ncon):
-        c = d.contact[i]
-        names = (m.geom(c.geom1).name, m.geom(c.geom2).name)
-        if any(n.startswith("bearing") for n in names):
-            mujoco.mj_contactForce(m, d, i, f6)
-            load += f6[0]
     inst = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "thread")
-    st = d.plugin_state[m.plugin_stateadr[inst]:m.plugin_stateadr[inst] + 9]
+    st = d.plugin_state[m.plugin_stateadr[inst]:m.plugin_stateadr[inst] + 11]
+    load = float(st[9])
     # the head's underside above the substrate's top face, on the screw's axis (truth)
     R_WS = d.body("screw").xmat.reshape(3, 3)
     under = d.body("screw").xpos + R_WS[:, 2] * scene.config.screw.length
