@@ -199,6 +199,12 @@ void bind_sim(py::module_& m) {
            "component: 0..5 of the wrench, -1 |force|, -2 |torque|; triggers after hold_ticks ticks.");
   py::class_<JointLimitMonitor, Monitor>(m, "JointLimitMonitor")
       .def(py::init<std::string, double>(), py::kw_only(), py::arg("label"), py::arg("margin"));
+  py::class_<JointVelocityMonitor, Monitor>(m, "JointVelocityMonitor")
+      .def(py::init([](std::string label, const py::object& limits) {
+             return new JointVelocityMonitor(std::move(label), as_vec<7>("limits", limits));
+           }),
+           py::kw_only(), py::arg("label"), py::arg("limits"),
+           "Triggers when any |qd_i| (measured) exceeds limits_i (rad/s).");
   py::class_<TravelMonitor, Monitor>(m, "TravelMonitor")
       .def(py::init([](std::string label, const py::object& direction, double distance) {
              return new TravelMonitor(std::move(label), as_vec<3>("direction", direction), distance);

@@ -13,6 +13,11 @@ import numpy as np
 
 from . import _validate as v
 
+#: The LBR iiwa 14 R820's maximum joint speeds A1..A7 (rad/s), from KUKA's data sheet:
+#: 85, 85, 100, 75, 130, 135, 135 deg/s. The skills' phases end with the failure
+#: "joint_velocity_limit" when a measured joint speed exceeds one (skills.base.Recorder).
+JOINT_VELOCITY_LIMITS = np.radians([85.0, 85.0, 100.0, 75.0, 130.0, 135.0, 135.0])
+
 # Elbow up, tool pointing down in front of the robot (j1 = j3 = j5 = j7 = 0).
 NOMINAL_POSTURE = np.array([0.0, 0.55, 0.0, -1.45, 0.0, 1.15, 0.0])
 

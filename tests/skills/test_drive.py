@@ -31,7 +31,9 @@ def test_paper_driving_protocol_three_iterations_in_every_trial(drive_table):
     t = drive_table
     assert t["success"].all(), t.loc[~t["success"], ["seed", "failure"]]
     assert (t["iterations"] >= 3).all()
-    # paper: ~15 s per iteration; ours from a stroke planned on the wrist's whole range
+    # paper: ~15 s per iteration; ours from a stroke planned on the wrist's whole range, at
+    # 2.2 rad/s (joint 7 may turn at 2.36): measured mean 4.95 s over seeds 0-19, SPEC's
+    # target 5 s
     assert t["mean_iteration_time_s"].mean() <= 5.0
     # a free screw advances one pitch per turn
     np.testing.assert_allclose(t["rundown_advance_per_turn_pitch"], 1.0, atol=0.01)

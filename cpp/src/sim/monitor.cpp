@@ -43,6 +43,22 @@ bool JointLimitMonitor::check(const RobotState& s) {
   return false;
 }
 
+JointVelocityMonitor::JointVelocityMonitor(std::string label, const Vector7& limits)
+    : Monitor(std::move(label)), limits_(limits) {
+  for (int i = 0; i < kArmDof; ++i) {
+    if (!std::isfinite(limits[i]) || limits[i] <= 0.0)
+      throw std::invalid_argument("limits must be finite and > 0, got " + std::to_string(limits[i]) +
+                                  " at index " + std::to_string(i));
+  }
+}
+
+bool JointVelocityMonitor::check(const RobotState& s) {
+  for (int i = 0; i < kArmDof; ++i) {
+    if (std::abs(s.qd[i]) > limits_[i]) return true;
+  }
+  return false;
+}
+
 TravelMonitor::TravelMonitor(std::string label, const Vector3& direction_W, double distance)
     : Monitor(std::move(label)), direction_(direction_W), distance_(distance) {
   if (!direction_W.allFinite()) throw std::invalid_argument("direction must be finite");

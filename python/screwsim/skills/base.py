@@ -9,6 +9,7 @@ scoring, after the fact, in :mod:`screwsim.trial`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +17,7 @@ import numpy as np
 from .. import _validate as v
 from .. import control as C
 from .._native import core as _core
+from ..kinematics import JOINT_VELOCITY_LIMITS
 from ..scene import ToolSpec
 from ..screws import ScrewSpec
 from ..trial import PhaseRecord
@@ -99,8 +101,8 @@ class SkillAbort(Exception):
 @dataclass
 class Recorder:
     """Runs the phases of one trial on a runner with one shared controller state, keeps the
-    phase records and the decimated signals, and turns a divergence or a joint limit into a
-    :class:`SkillAbort`.
+    phase records and the decimated signals, and turns a divergence, a joint limit or a joint
+    speed beyond the iiwa's (``kinematics.JOINT_VELOCITY_LIMITS``) into a :class:`SkillAbort`.
 
     Signals (every ``decimation`` ticks): time, the compensated wrench in {w} about the control
     point (``wrench``), the control point's position (``tip``), joint angles (``q``), the screw's
@@ -125,21 +127,32 @@ class Recorder:
         if control_point is not None:
             self.runner.control_point = control_point
         limit = _core.JointLimitMonitor(label="joint_limit", margin=self.joint_margin)
-        ph = phase.replace(monitors=tuple(phase.monitors) + tuple(extra_monitors) + (limit,))
+        speed = _core.JointVelocityMonitor(label="joint_velocity_limit",
+                                           limits=JOINT_VELOCITY_LIMITS)
+        ph = phase.replace(monitors=tuple(phase.monitors) + tuple(extra_monitors)
+                           + (limit, speed))
         if self.before_phase is not None:
             self.before_phase(self, ph)
         res = C.run_phase(self.runner, ph, state=self.state)
         self.last = res
         o = res.outcome
-        self.phases.append(
-            PhaseRecord(phase.label, o.t_start, o.t_end, o.reason, o.label, o.detail))
         lg = res.log
+        detail = o.detail
+        if o.label == "joint_velocity_limit":
+            over = np.abs(lg.qd[-1]) / JOINT_VELOCITY_LIMITS
+            j = int(np.argmax(over))
+            detail = (f"j{j + 1} at {over[j]:.3f} x its "
+                      f"{math.degrees(JOINT_VELOCITY_LIMITS[j]):.0f} deg/s")
+        self.phases.append(
+            PhaseRecord(phase.label, o.t_start, o.t_end, o.reason, o.label, detail))
         idx = np.arange(0, len(lg), self.decimation)
         self._chunks.append((lg.data[idx], len(self.phases) - 1))
         if o.reason == "diverged":
             raise SkillAbort("diverged", o.detail)
         if o.label == "joint_limit":
             raise SkillAbort("joint_limit", f"in phase {phase.label}")
+        if o.label == "joint_velocity_limit":
+            raise SkillAbort("joint_velocity_limit", f"in phase {phase.label}: {detail}")
         if o.t_end > self.time_limit:
             raise SkillAbort("timeout", f"{o.t_end:.1f} s > {self.time_limit:.1f} s")
         return res

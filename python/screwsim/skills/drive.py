@@ -41,13 +41,14 @@ from .base import JOINT7_LIMIT, Knowledge, Recorder, SkillAbort
 
 #: Upper bounds of DriveParams' positive fields, where a larger value makes no physical sense
 #: for an iiwa turning a hand screwdriver: forces within what the arm may press on a part
-#: (N), torques within joint 7's 40 N m rating, speeds within 20 rad/s and 0.1 m/s, angles
-#: within a turn, lengths within 20 mm.
+#: (N), torques within joint 7's 40 N m rating, turning speeds within joint 7's 135 deg/s
+#: (2.35 rad/s: the tool turns on it), speeds within 0.1 m/s, angles within a turn, lengths
+#: within 20 mm.
 _DRIVE_BOUNDS = {
-    "axial_force": 200.0, "speed": 20.0, "stroke": 2 * math.pi, "joint_margin": 1.0,
-    "lift": 0.02, "reset_speed": 20.0, "seat_torque": 1.0, "snug_torque": 40.0,
-    "target_torque": 40.0, "tighten_speed": 20.0, "fine_gap": 0.02,
-    "locate_angle": 2 * math.pi, "locate_speed": 20.0, "land_speed": 0.1,
+    "axial_force": 200.0, "speed": 2.35, "stroke": 2 * math.pi, "joint_margin": 1.0,
+    "lift": 0.02, "reset_speed": 2.35, "seat_torque": 1.0, "snug_torque": 40.0,
+    "target_torque": 40.0, "tighten_speed": 2.35, "fine_gap": 0.02,
+    "locate_angle": 2 * math.pi, "locate_speed": 2.35, "land_speed": 0.1,
     "realign_angle": math.pi, "realign_lift": 0.02, "realign_force": 50.0,
 }
 
@@ -58,12 +59,14 @@ class DriveParams:
 
     Attributes:
         axial_force: force pressing the blade along the screw axis while torquing (N); paper 5.
-        speed: rotation speed of a stroke (rad/s).
+        speed: rotation speed of a stroke (rad/s): 2.2, 93 % of the 2.36 rad/s (135 deg/s)
+            that joint 7, which turns the tool, may reach (kinematics.JOINT_VELOCITY_LIMITS);
+            the measured joint speeds peak below 95.5 % of their limits over seeds 0-19.
         stroke: the longest stroke (rad); after the first, strokes are pi: the wrist turns back
             by pi between them.
         joint_margin: a stroke ends when a joint comes this close to a limit (rad).
         lift: how far the blade is lifted out of the slot between strokes (m, above its floor).
-        reset_speed: speed of the wrist's return (rad/s).
+        reset_speed: speed of the wrist's return (rad/s), within joint 7's limit likewise.
         admittance: the tangential axes' admittance (paper III-B: M_o 10, K_d 4000, K_s 100),
             for every torquing phase but the strokes (engaging, relaxing, tightening).
         stroke_admittance: the admittance during strokes: the paper's on the tilts, much
@@ -114,11 +117,11 @@ class DriveParams:
     """
 
     axial_force: float = 5.0
-    speed: float = 3.0
+    speed: float = 2.2
     stroke: float = 5.5
     joint_margin: float = 0.15
     lift: float = 1.0e-3
-    reset_speed: float = 5.0
+    reset_speed: float = 2.2
     admittance: C.AdmittanceGains = field(default_factory=C.AdmittanceGains)
     stroke_admittance: C.AdmittanceGains = field(default_factory=lambda: C.AdmittanceGains(
         M_o=(1.0, 1.0, 10.0, 10.0, 10.0, 10.0), K_d=(8.0, 8.0, 4000.0, 4000.0, 4000.0, 4000.0),

@@ -62,15 +62,16 @@ PFP = ("position", "position", "force", "position", "position", "position")
 
 
 #: Upper bounds of MountParams' positive fields, where a larger value makes no physical sense
-#: for a search on a screw head: forces within 100 N (N), speeds within 0.5 m/s and 10 rad/s,
-#: distances within 50 mm (m), torques within 1 N m, a compliance within 1e6 N/m.
+#: for a search on a screw head: forces within 100 N (N), speeds within 0.5 m/s and the
+#: wrist's 2.35 rad/s (joint 7's 135 deg/s), distances within 50 mm (m), torques within 1 N m,
+#: a compliance within 1e6 N/m.
 _MOUNT_BOUNDS = {
     "approach_speed": 0.5, "creep_height": 0.05, "creep_speed": 0.05, "contact_force": 50.0,
     "deep_in_slot": 0.01, "wedge_lean": 1.0, "normal_force": 50.0, "slide_speed": 0.1,
-    "in_slot_depth": 0.01, "probe_distance": 0.05, "rim_drop": 0.01, "rotate_speed": 10.0,
-    "seat_speed": 10.0, "seat_torque": 1.0, "seat_rotation": math.pi, "seat_force": 100.0,
+    "in_slot_depth": 0.01, "probe_distance": 0.05, "rim_drop": 0.01, "rotate_speed": 2.35,
+    "seat_speed": 2.35, "seat_torque": 1.0, "seat_rotation": math.pi, "seat_force": 100.0,
     "seat_hold_torque": 1.0, "rotate_compliance": 1e6, "hop_clearance": 0.05,
-    "probe_speed": 0.1, "move_speed": 0.5, "reorient_speed": 10.0,
+    "probe_speed": 0.1, "move_speed": 0.5, "reorient_speed": 2.35,
 }
 
 

@@ -56,6 +56,18 @@ class JointLimitMonitor final : public Monitor {
   double margin_;
 };
 
+// Triggers when any joint's measured speed |qd_i| exceeds limits_i (rad/s): the robot's own
+// velocity supervision (the iiwa 14's data-sheet limits are screwsim.kinematics'
+// JOINT_VELOCITY_LIMITS).
+class JointVelocityMonitor final : public Monitor {
+ public:
+  JointVelocityMonitor(std::string label, const Vector7& limits);
+  bool check(const RobotState& s) override;
+
+ private:
+  Vector7 limits_;
+};
+
 // Triggers when the control point has moved more than `distance` (m) from where the phase
 // started, measured along `direction_W` (unit) or, if direction_W is zero, in any direction.
 class TravelMonitor final : public Monitor {
