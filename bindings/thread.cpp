@@ -1,6 +1,7 @@
 // Bindings of the thread-interaction model (cpp/include/screwsim/thread/model.hpp).
-// Defensive layer: shapes, finiteness and rigidity of every pose are checked here, with the
-// argument's name in the message; the core assumes valid input. Batch calls release the GIL.
+// Defensive layer: shapes, finiteness and rigidity of every pose, and the model's domain of
+// every pose and twist (model.hpp, CheckThreadPose), are checked here, with the argument's
+// name in the message; the core assumes valid input. Batch calls release the GIL.
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -14,6 +15,8 @@ namespace screwsim::bind {
 
 namespace {
 
+using thread::CheckThreadPose;
+using thread::PoseDomain;
 using thread::ThreadData;
 using thread::ThreadGeometry;
 using thread::ThreadModel;
@@ -70,6 +73,41 @@ Isometry3 ToPose(const double* m) {
   return X;
 }
 
+std::string Indexed(const char* base, py::ssize_t index) {
+  return index < 0 ? std::string(base) : std::string(base) + "[" + std::to_string(index) + "]";
+}
+
+// Throws ValueError where the rigid pose X lies outside the model's domain (model.hpp,
+// CheckThreadPose; a screw out of the hole is in order: its wrench is zero).
+void CheckDomain(const ThreadModel& model, const char* base, py::ssize_t index,
+                 const Isometry3& X) {
+  if (CheckThreadPose(model, X, false).domain != PoseDomain::kOutside) return;
+  const thread::PoseDomainCheck c = CheckThreadPose(model, X, true);
+  const std::string head = Indexed(base, index) + " is outside the thread model's domain: ";
+  if (c.tilted) {
+    throw py::value_error(head + "the screw is tilted by " + Num(c.tilt) +
+                          " rad from the hole axis with its thread in the hole (at most " +
+                          Num(thread::kMaxTilt) + " rad, 30 deg)");
+  }
+  throw py::value_error(head + "the screw axis is " + Num(c.radial_offset) +
+                        " m from the hole axis where the screw is in the hole (at most "
+                        "hole.major_radius - screw.minor_radius = " +
+                        Num(model.max_radial_offset()) + " m)");
+}
+
+// Throws ValueError unless the twist v (6, finite already) is within the model's bounds.
+void CheckTwist(const char* base, py::ssize_t index, const double* v) {
+  const Eigen::Map<const Vector6> V(v);
+  const double lin = V.head<3>().stableNorm(), ang = V.tail<3>().stableNorm();
+  if (lin <= thread::kMaxLinearSpeed && ang <= thread::kMaxAngularSpeed) return;
+  throw py::value_error(Indexed(base, index) + " must have |v| <= " +
+                        Num(thread::kMaxLinearSpeed) + " m/s and |w| <= " +
+                        Num(thread::kMaxAngularSpeed) +
+                        " rad/s (the thread model's domain), got |v| = " + Num(lin) +
+                        " m/s, |w| = " + Num(ang) + " rad/s");
+}
+
+// (the domain is checked after the twist's shape, CheckDomain)
 Isometry3 AsPose(const py::handle& obj) {
   auto a = as_array("X_hs", obj, 4, 4);
   CheckRigid("X_hs", -1, a.data());
@@ -78,7 +116,21 @@ Isometry3 AsPose(const py::handle& obj) {
 
 Vector6 AsTwist(const py::handle& obj) {
   if (obj.is_none()) return Vector6::Zero();
-  return as_vec<6>("V_hs", obj);
+  const Vector6 V = as_vec<6>("V_hs", obj);
+  CheckTwist("V_hs", -1, V.data());
+  return V;
+}
+
+const char* DomainName(PoseDomain d) {
+  switch (d) {
+    case PoseDomain::kInDomain:
+      return "in_domain";
+    case PoseDomain::kOutOfHole:
+      return "out_of_hole";
+    case PoseDomain::kOutside:
+      break;
+  }
+  return "outside";
 }
 
 py::array_t<double> ToArray(const Vector6& v) {
@@ -142,6 +194,11 @@ void bind_thread(py::module_& m) {
   defaults["refine"] = thread::kDefaultRefine;
   defaults["hole_scale"] = thread::kDefaultHoleScale;
   m.attr("THREAD_DEFAULTS") = defaults;
+  py::dict domain;
+  domain["max_tilt"] = thread::kMaxTilt;
+  domain["max_linear_speed"] = thread::kMaxLinearSpeed;
+  domain["max_angular_speed"] = thread::kMaxAngularSpeed;
+  m.attr("THREAD_DOMAIN") = domain;
   m.def("thread_kernels", &thread::ThreadKernels,
         "The wrench kernels this CPU runs (model.hpp ThreadKernels).");
   m.def("thread_kernel", &thread::ThreadKernel, "The wrench kernel in use.");
@@ -207,11 +264,14 @@ void bind_thread(py::module_& m) {
       .def_property_readonly("refine", [](const BoundThreadModel& b) { return b.model.refine(); })
       .def_property_readonly("axial_free_play",
                              [](const BoundThreadModel& b) { return b.model.axial_free_play(); })
+      .def_property_readonly("max_radial_offset",
+                             [](const BoundThreadModel& b) { return b.model.max_radial_offset(); })
       .def(
           "wrench",
           [](BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
             const Isometry3 X = AsPose(X_hs);
             const Vector6 V = AsTwist(V_hs);
+            CheckDomain(b.model, "X_hs", -1, X);
             ThreadWrench w;
             thread::CalcThreadWrench(b.model, X, V, &b.data, &w);
             return ToArray(w.F_s_h);
@@ -223,6 +283,7 @@ void bind_thread(py::module_& m) {
           [](BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
             const Isometry3 X = AsPose(X_hs);
             const Vector6 V = AsTwist(V_hs);
+            CheckDomain(b.model, "X_hs", -1, X);
             ThreadWrench w;
             thread::CalcThreadWrench(b.model, X, V, &b.data, &w);
             return Details(w);
@@ -242,10 +303,12 @@ void bind_thread(py::module_& m) {
               }
             }
             const double* xp = X.data();
-            for (py::ssize_t i = 0; i < n; ++i) {
-              CheckRigid("X_hs", i, xp + 16 * i);
-            }
+            for (py::ssize_t i = 0; i < n; ++i) CheckRigid("X_hs", i, xp + 16 * i);
             const double* vp = V_hs.is_none() ? nullptr : V.data();
+            for (py::ssize_t i = 0; vp != nullptr && i < n; ++i) CheckTwist("V_hs", i, vp + 6 * i);
+            for (py::ssize_t i = 0; i < n; ++i) {
+              CheckDomain(b.model, "X_hs", i, ToPose(xp + 16 * i));
+            }
             py::array_t<double> out({n, static_cast<py::ssize_t>(6)});
             double* op = out.mutable_data();
             {
@@ -267,6 +330,7 @@ void bind_thread(py::module_& m) {
           "section",
           [](const BoundThreadModel& b, double phi, const py::handle& X_hs) {
             const Isometry3 X = AsPose(X_hs);
+            CheckDomain(b.model, "X_hs", -1, X);
             ThreadSection s;
             thread::CalcThreadSection(b.model, as_finite("phi", phi), X, &s);
             py::dict d;
@@ -285,7 +349,52 @@ void bind_thread(py::module_& m) {
             d["overlap_area"] = s.overlap_area;
             return d;
           },
-          py::arg("phi"), py::arg("X_hs"));
+          py::arg("phi"), py::arg("X_hs"))
+      .def(
+          "_wrench_batch_native",
+          [](const BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs,
+             bool domain) {
+            ArrayD X = AsStack("X_hs", X_hs, 4, 4, "(n, 4, 4)");
+            ArrayD V = AsStack("V_hs", V_hs, 6, 0, "(n, 6)");
+            const py::ssize_t n = X.shape(0);
+            if (V.shape(0) != n) throw py::value_error("V_hs must have one twist per pose");
+            for (py::ssize_t i = 0; i < n; ++i) CheckRigid("X_hs", i, X.data() + 16 * i);
+            py::array_t<double> out({n, static_cast<py::ssize_t>(6)});
+            ThreadData data(b.model);
+            ThreadWrench w;
+            for (py::ssize_t i = 0; i < n; ++i) {
+              const Isometry3 Xi = ToPose(X.data() + 16 * i);
+              const Eigen::Map<const Vector6> Vi(V.data() + 6 * i);
+              if (domain) {
+                thread::CalcThreadWrench(b.model, Xi, Vi, &data, &w);
+              } else {
+                thread::internal::CalcThreadWrenchInDomain(b.model, Xi, Vi, &data, &w);
+              }
+              std::copy(w.F_s_h.data(), w.F_s_h.data() + 6, out.mutable_data() + 6 * i);
+            }
+            return out;
+          },
+          py::arg("X_hs"), py::arg("V_hs"), py::arg("domain") = true,
+          "For tests: the C++ entry point without this binding's checks of the domain and the "
+          "twist, CalcThreadWrench as the simulation's plugin calls it (zero out of the domain, "
+          "a twist past its bounds scaled down), or with domain=False the kernels alone "
+          "(model.hpp internal::; e.g. on the poses of their scalar fall-backs, which no pose "
+          "in the domain takes: rigid poses near the hole and twists within the bounds only).")
+      .def(
+          "pose_domain",
+          [](const BoundThreadModel& b, const py::handle& X_hs) {
+            auto a = as_array("X_hs", X_hs, 4, 4);
+            CheckRigid("X_hs", -1, a.data());
+            const thread::PoseDomainCheck c = CheckThreadPose(b.model, ToPose(a.data()), true);
+            py::dict d;
+            d["domain"] = DomainName(c.domain);
+            d["tilt"] = c.tilt;
+            d["radial_offset"] = c.radial_offset;
+            return d;
+          },
+          py::arg("X_hs"),
+          "Where the rigid pose X_hs lies (model.hpp CheckThreadPose): a dict with 'domain' "
+          "('in_domain', 'out_of_hole' or 'outside'), 'tilt' (rad) and 'radial_offset' (m).");
 }
 
 }  // namespace screwsim::bind

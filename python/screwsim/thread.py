@@ -21,6 +21,13 @@ of {s} and angular velocity of {s} relative to {h}, expressed in {h} (m/s, rad/s
 
 Stiffness ``k`` (N/m^3): the normal force of a piece of penetration is k times its volume,
 i.e. k per m^2 of section area per m of arc length (dF = k A rho dphi).
+
+Domain (``docs/THREAD_MODEL.md``, "Domain"): a screw in its hole, tilted by at most
+:data:`MAX_TILT` and with its axis within :attr:`ThreadModel.max_radial_offset` of the hole's
+where it is in the hole; a screw wholly out of the hole gets an exact zero; any other pose,
+and a twist faster than :data:`MAX_LINEAR_SPEED` or :data:`MAX_ANGULAR_SPEED`, raises
+``ValueError``. The test depends on distances from the hole axis only: the same in every
+direction.
 """
 
 from __future__ import annotations
@@ -51,7 +58,19 @@ DEFAULT_REFINE: int = int(_DEFAULTS["refine"])
 DEFAULT_HOLE_SCALE: float = float(_DEFAULTS["hole_scale"])
 """Hole radii / screw radii (the paper's 1.07)."""
 
+_DOMAIN = _core.THREAD_DOMAIN
+MAX_TILT: float = float(_DOMAIN["max_tilt"])
+"""Largest tilt (rad, 30 deg) of a screw whose thread is in the hole: past it the sections of
+the screw fold over (docs/THREAD_MODEL.md, "Domain")."""
+MAX_LINEAR_SPEED: float = float(_DOMAIN["max_linear_speed"])
+"""Largest |v| of a twist ``V_hs`` (m/s)."""
+MAX_ANGULAR_SPEED: float = float(_DOMAIN["max_angular_speed"])
+"""Largest |w| of a twist ``V_hs`` (rad/s)."""
+
 __all__ = [
+    "MAX_ANGULAR_SPEED",
+    "MAX_LINEAR_SPEED",
+    "MAX_TILT",
     "AxialStiffness",
     "ThreadGeometry",
     "ThreadModel",
@@ -267,6 +286,28 @@ class ThreadModel:
             force is -mu N v_t / sqrt(|v_t|^2 + slip_velocity^2).
         damping: d (s/m), >= 0: Hunt-Crossley normal damping, N = max(0, k V (1 + d v_n))
             with v_n the screw's velocity into the wall at the force element (default 0: none).
+
+    Domain (docs/THREAD_MODEL.md, "Domain"). The model describes a screw in its hole. With the
+    tilt theta (the angle between s_z and -h_z) and the screw's *band* (the part of its axis,
+    tip to end, at depths z in (-c1 sin theta - p, depth + c1 sin theta + p): the axis points
+    whose cross-section can reach the threaded slab 0 <= z <= depth, with a pitch to spare), a
+    pose ``X_hs`` is
+
+    - *in the domain* (:meth:`pose_domain` ``"in_domain"``) when theta <= :data:`MAX_TILT`
+      (30 deg) and every point of a non-empty band is within :attr:`max_radial_offset` (hole
+      major radius - screw minor radius, 1.55 mm for the paper screw) of the hole axis.
+      Farther, the screw's core has cut through the hole's whole thread on one side.
+    - *out of the hole* (``"out_of_hole"``) otherwise, when the screw's solid (radius c1 about
+      its axis, tip to end) lies wholly at z <= 0 or wholly at z >= depth: the wrench and its
+      by-products are exactly zero, and a section has no screw profile.
+    - *outside* (``"outside"``) otherwise: the wrench calls and :meth:`section` raise
+      ``ValueError`` naming ``X_hs`` and the bound (in a simulation, the plugin applies no
+      thread force there instead).
+
+    Twists: ``V_hs`` with |v| > :data:`MAX_LINEAR_SPEED` (1e3 m/s) or |w| >
+    :data:`MAX_ANGULAR_SPEED` (1e4 rad/s) raise ``ValueError``. Every test depends on
+    distances from the hole axis only, so it is the same in every direction about it. For
+    any finite pose and twist, the wrench is finite or the call raises.
     """
 
     def __init__(
@@ -360,6 +401,17 @@ class ThreadModel:
         """Half-width (m) of the axial band around the centred pose with no contact."""
         return self._impl.axial_free_play
 
+    @property
+    def max_radial_offset(self) -> float:
+        """Largest distance (m) of the screw axis from the hole axis where the screw is in the
+        hole, in the domain: hole major radius - screw minor radius (class docstring)."""
+        return self._impl.max_radial_offset
+
+    @property
+    def max_tilt(self) -> float:
+        """Largest tilt (rad) of a screw in the hole, in the domain: :data:`MAX_TILT`."""
+        return MAX_TILT
+
     def __repr__(self) -> str:
         return (
             f"ThreadModel(screw={self._screw!r}, hole={self._hole!r}, "
@@ -388,6 +440,12 @@ class ThreadModel:
         return X
 
     # -- the model -----------------------------------------------------------------------
+    def pose_domain(self, X_hs) -> str:
+        """Where the rigid pose ``X_hs`` (4, 4) lies (class docstring, "Domain"):
+        ``"in_domain"``, ``"out_of_hole"`` (zero wrench) or ``"outside"`` (the wrench calls
+        raise ``ValueError``)."""
+        return self._impl.pose_domain(X_hs)["domain"]
+
     def section(self, phi: float, X_hs) -> ThreadSection:
         """The axial section at angle ``phi`` (rad) about h_z for the screw pose ``X_hs``.
 
@@ -397,7 +455,11 @@ class ThreadModel:
 
         Returns:
             A :class:`ThreadSection`: both profiles over their whole extent, the penetration
-            regions, their areas and centroids.
+            regions, their areas and centroids. For a screw out of the hole, only the hole's
+            profile (the screw's is empty, (0, 2), and there are no regions).
+
+        Raises:
+            ValueError: ``X_hs`` outside the model's domain (class docstring).
         """
         phi = v.real("phi", phi)
         d = self._impl.section(phi, X_hs)
@@ -420,17 +482,25 @@ class ThreadModel:
                 rest (then there is no friction).
 
         Returns:
-            (6,) [fx, fy, fz, tx, ty, tz] in {h}, torque about the origin of {s} (N, N m).
+            (6,) [fx, fy, fz, tx, ty, tz] in {h}, torque about the origin of {s} (N, N m);
+            exactly zero for a screw out of the hole.
+
+        Raises:
+            ValueError: ``X_hs`` outside the model's domain, or ``V_hs`` faster than
+                :data:`MAX_LINEAR_SPEED` / :data:`MAX_ANGULAR_SPEED` (class docstring); also a
+                pose that is not a finite rigid transform, or a twist that is not finite.
         """
         return self._impl.wrench(X_hs, V_hs)
 
     def wrench_details(self, X_hs, V_hs=None) -> ThreadWrench:
-        """The wrench with its by-products (normal and friction sums, volume, ...)."""
+        """The wrench with its by-products (normal and friction sums, volume, ...); all zero
+        for a screw out of the hole. Raises as :meth:`wrench`."""
         d = self._impl.wrench_details(X_hs, V_hs)
         return ThreadWrench(**d)
 
     def wrench_batch(self, X_hs, V_hs=None) -> np.ndarray:
-        """Wrenches (n, 6) for poses (n, 4, 4) and twists (n, 6) or None; releases the GIL."""
+        """Wrenches (n, 6) for poses (n, 4, 4) and twists (n, 6) or None; releases the GIL.
+        Raises as :meth:`wrench`, naming the first bad pose or twist (``X_hs[i]``)."""
         return self._impl.wrench_batch(X_hs, V_hs)
 
     # -- studies -------------------------------------------------------------------------

@@ -30,6 +30,12 @@ def log_uniform(lo, hi):
     return floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0**e)
 
 
+def norm(x):
+    """|x| without the overflow (or underflow) of squaring 1e308 (or 1e-171)."""
+    big = np.abs(x).max()
+    return 0.0 if big == 0.0 else big * float(np.linalg.norm(x / big))
+
+
 # ---- strategies ------------------------------------------------------------------------------
 
 
@@ -209,7 +215,8 @@ def test_frictionless_wrench_is_reciprocal_to_the_screw_motion(data):
     event("contact" if w.any() else "no contact")
     s_z = X[:3, 2]
     kappa = model.screw.lead_per_radian
-    scale = np.linalg.norm(w[:3]) * kappa + np.linalg.norm(w[3:]) + 1e-300
+    # (norm: np.linalg.norm squares a 1e-171 N wrench to 0, found by the slow profile)
+    scale = norm(w[:3]) * kappa + norm(w[3:]) + 1e-300
     assert abs(w[3:] @ s_z + kappa * (w[:3] @ s_z)) <= 1e-11 * scale
 
 
@@ -223,19 +230,226 @@ def test_friction_dissipates_along_the_screw_motion(data):
     V = omega * np.concatenate([kappa * s_z, s_z])
     w = model.wrench(X, V)
     power = w[:3] @ V[:3] + w[3:] @ V[3:]
-    scale = (np.linalg.norm(w[:3]) * kappa + np.linalg.norm(w[3:])) * abs(omega) + 1e-300
+    scale = (norm(w[:3]) * kappa + norm(w[3:])) * abs(omega) + 1e-300
     assert power <= 1e-11 * scale
 
 
+DOMAIN_ERROR = r"^X_hs is outside the thread model's domain: the screw (axis is|is tilted by) "
+TWIST_ERROR = re.escape("V_hs must have |v| <= 1000 m/s and |w| <= 10000 rad/s (the thread "
+                        "model's domain), got |v| = ")
+
+
 @given(st.data())
-def test_any_rigid_pose_gives_a_finite_wrench(data):
+def test_any_rigid_pose_gives_a_finite_wrench_or_the_domain_error(data):
     model = data.draw(models())
     X = data.draw(wild_poses(model))
-    d = model.wrench_details(X, data.draw(twists()))
+    V = data.draw(twists())
+    phi = data.draw(floats(0.0, 2 * math.pi))
+    where = model.pose_domain(X)
+    event(where)
+    if where == "outside":
+        for call in (lambda: model.wrench_details(X, V), lambda: model.section(phi, X)):
+            with pytest.raises(ValueError, match=DOMAIN_ERROR):
+                call()
+        return
+    d = model.wrench_details(X, V)
     event("contact" if d.pieces else "no contact")
     assert np.all(np.isfinite(d.wrench)) and d.normal_sum >= 0 and d.overlap_volume >= 0
-    sec = model.section(data.draw(floats(0.0, 2 * math.pi)), X)
+    sec = model.section(phi, X)
     assert np.isfinite(sec.overlap_area) and sec.overlap_area >= 0
+    if where == "out_of_hole":
+        assert d.wrench.tobytes() == bytes(48) and d.pieces == 0 and sec.overlap_area == 0.0
+
+
+# ---- the domain (docs/THREAD_MODEL.md, "Domain") --------------------------------------------
+
+
+def signed_log_uniform(lo, hi):
+    return st.tuples(log_uniform(lo, hi), st.sampled_from([-1.0, 1.0])).map(lambda t: t[0] * t[1])
+
+
+@st.composite
+def rotations(draw):
+    """Any rotation (a unit quaternion), or one of the screw's upright orientations."""
+    if draw(st.booleans()):
+        upright = np.diag([1.0, -1.0, -1.0])  # s_z = -h_z
+        return rotation([0.0, 0.0, 1.0], draw(floats(0.0, 2 * math.pi))) @ upright
+    w, *v = [draw(floats(-1.0, 1.0)) for _ in range(4)]
+    v_norm = math.hypot(*v)
+    assume(math.hypot(w, v_norm) > 0.1)
+    return rotation(v if v_norm > 0.0 else [0.0, 0.0, 1.0], 2.0 * math.atan2(v_norm, w))
+
+
+@st.composite
+def any_poses(draw, model):
+    """Any orientation at any finite distance: each coordinate 0, near the hole (within a few
+    screw lengths) or anywhere up to 1e300 m."""
+    span = 2.0 * model.screw.length + model.screw.major_radius
+    coordinate = st.one_of(st.just(0.0), floats(-span, span), signed_log_uniform(1e-9, 1e300))
+    X = np.eye(4)
+    X[:3, :3] = draw(rotations())
+    X[:3, 3] = [draw(coordinate) for _ in range(3)]
+    return X
+
+
+def any_twists():
+    """Slow ones, or each coordinate 0, moderate or anything up to 1e308."""
+    part = st.one_of(st.just(0.0), floats(-10.0, 10.0), signed_log_uniform(1e-9, 1e308))
+    return st.one_of(twists(), st.tuples(*[part] * 6).map(np.array))
+
+
+@st.composite
+def poses_about_the_bounds(draw, model):
+    """Poses around the domain's bounds: off the axis up to three times the radial bound,
+    tilted up to 1 rad about a point of the axis, anywhere from above the hole to below it."""
+    g = model.screw
+    X = model.centred_pose(draw(floats(-3.0, g.turns + 3.0)),
+                           axial_offset=draw(floats(-2.0, 2.0)) * g.pitch)
+    a = draw(floats(0.0, 2 * math.pi))
+    off = draw(floats(0.0, 3.0)) * model.max_radial_offset
+    X[:2, 3] += off * np.array([math.cos(a), math.sin(a)])
+    b = draw(floats(0.0, 2 * math.pi))
+    pivot = X[:3, 3] + X[:3, 2] * draw(floats(-0.5, 1.5)) * g.length
+    return tilted(X, [math.cos(b), math.sin(b), 0.0], draw(floats(0.0, 1.0)), pivot)
+
+
+@given(st.data())
+def test_any_finite_pose_and_twist_gives_a_finite_wrench_or_the_documented_error(data):
+    """Never NaN for finite input (before: NaN past ~1e40 m off the axis or ~1e304 m/s)."""
+    model = data.draw(models())
+    X = data.draw(st.one_of(poses_about_the_bounds(model), any_poses(model)))
+    V = data.draw(any_twists())
+    fast = norm(V[:3]) > 1e3 or norm(V[3:]) > 1e4
+    where = model.pose_domain(X)
+    event(where + (", too fast" if fast else ""))
+    if fast:
+        for call in (model.wrench, model.wrench_details):
+            with pytest.raises(ValueError, match="^" + TWIST_ERROR):
+                call(X, V)
+        with pytest.raises(ValueError, match="^" + TWIST_ERROR.replace("V_hs", r"V_hs\[0\]")):
+            model.wrench_batch(X[None], V[None])
+        return
+    if where == "outside":
+        with pytest.raises(ValueError, match=DOMAIN_ERROR):
+            model.wrench(X, V)
+        with pytest.raises(ValueError, match=DOMAIN_ERROR.replace("X_hs", r"X_hs\[0\]")):
+            model.wrench_batch(X[None], V[None])
+        return
+    d = model.wrench_details(X, V)
+    for x in (d.wrench, d.normal_force, d.friction_force):
+        assert np.all(np.isfinite(x))
+    assert np.isfinite([d.normal_sum, d.friction_sum, d.overlap_volume, d.contact_radius]).all()
+    assert model.wrench_batch(X[None], V[None])[0].tobytes() == d.wrench.tobytes()
+    if where == "out_of_hole":
+        assert d.wrench.tobytes() == bytes(48) and d.normal_sum == 0.0
+
+
+@given(st.data())
+def test_the_domain_is_alike_in_every_direction_about_the_hole_axis(data):
+    """Turning the whole pose about the hole axis changes neither where it lies nor (for a
+    refused pose) the distance or tilt the error names: no per-axis box (before, 1 m off along
+    x gave 1.5e6 N and at 45 deg 0)."""
+    model = data.draw(models())
+    X = data.draw(poses_about_the_bounds(model))
+    Rz = np.eye(4)
+    Rz[:3, :3] = rotation([0.0, 0.0, 1.0], data.draw(floats(-10.0, 10.0)))
+    a, b = model._impl.pose_domain(X), model._impl.pose_domain(Rz @ X)
+    event(a["domain"])
+    d_max = model.max_radial_offset
+    # (on a bound to rounding, either side is right)
+    assume(abs(a["radial_offset"] - d_max) > 1e-9 * d_max and abs(a["tilt"] - math.pi / 6) > 1e-9)
+    assert a["domain"] == b["domain"]
+    assert b["tilt"] == pytest.approx(a["tilt"], abs=1e-12)
+    assert b["radial_offset"] == pytest.approx(a["radial_offset"], rel=1e-9, abs=1e-15)
+    if a["domain"] == "outside":
+        for Y in (X, Rz @ X):
+            with pytest.raises(ValueError, match=DOMAIN_ERROR):
+                model.wrench(Y)
+
+
+@given(st.data())
+def test_the_wrench_has_the_holes_helical_symmetry(data):
+    """The hole is invariant under a turn theta about its axis with an advance kappa theta,
+    except at its ends: so a screw clear of them, turned and advanced with it, gets the same
+    wrench turned with it. With N plain sections the model keeps this exactly (to rounding) for
+    the turns 2 pi k / N, which map its sections onto each other; the twist turns along. (The
+    refinement's choice of intervals does not always follow: with N = 17, K = 4 one pose had
+    10 refined intervals and its turned twin none, 0.25 % apart; so plain sections here.)"""
+    g = data.draw(geometries())
+    top = min(1.2, 0.999 * g.major_radius / g.minor_radius)
+    n = data.draw(st.integers(1, 24))
+    # the screw in the middle of a hole longer by twice `margin`: its ends, tilted, stay clear
+    # of the hole's by more than a pitch (a turn advances it by one)
+    margin = 4.0 * g.pitch + 0.05 * g.major_radius
+    model = ThreadModel(g, g.tapped_hole(scale=data.draw(floats(1.001, top)),
+                                         depth=g.length + 2.0 * margin),
+                        friction=data.draw(floats(0.0, 1.0)), damping=data.draw(floats(0.0, 50.0)),
+                        sections=n, refine=1)
+    # (0.1234567: off the hole's grid of half pitches, where hypothesis's round numbers put a
+    # screw end exactly on a hole vertex; there rounding decides whether a sliver of a strip
+    # faces a flank, and with it a region's flank: a jump of the model, not of its symmetry)
+    X = model.centred_pose(g.turns + margin / g.pitch + data.draw(floats(-1.0, 1.0)),
+                           axial_offset=(data.draw(floats(-0.5, 0.5)) + 0.1234567) * g.pitch)
+    a = data.draw(floats(0.0, 2 * math.pi))
+    off = data.draw(floats(0.0, 0.95)) * model.max_radial_offset
+    X[:2, 3] += off * np.array([math.cos(a), math.sin(a)])
+    pivot = X[:3, 3] + X[:3, 2] * data.draw(floats(0.0, 1.0)) * g.length
+    X = tilted(X, [math.cos(a), math.sin(a), 0.0], data.draw(floats(0.0, 0.03)), pivot)
+    assume(model.pose_domain(X) == "in_domain")
+    V = data.draw(twists())
+    theta = 2 * math.pi * data.draw(st.integers(-n, n)) / n
+    H = np.eye(4)
+    H[:3, :3] = rotation([0.0, 0.0, 1.0], theta)
+    H[2, 3] = g.lead_per_radian * theta
+    R = H[:3, :3]
+    d = model.wrench_details(X, V)
+    turned = model.wrench_details(H @ X, np.concatenate([R @ V[:3], R @ V[3:]]))
+    event("contact" if d.pieces else "no contact")
+    w, w_turned = d.wrench, turned.wrench
+    scale = norm(w[:3]) + norm(w[3:]) / g.major_radius + 1e-300
+    # The model jumps where a region's centroid crosses a screw vertex with no facing flank
+    # (the force's direction; THREAD_MODEL.md, "Which flank") and where the refinement turns
+    # on or off (the integral): a rounding-level move can cross such a jump (a pose with zero
+    # offset and a tilt of 1/64 rad did). Where moving the screw by 1e-13 m changes the
+    # result, the two calls may land on either side.
+    for step in ([1e-13, 0, 0], [0, 0, 1e-13], [0, 0, -1e-13]):
+        Y = X.copy()
+        Y[:3, 3] += step
+        near = model.wrench_details(Y, V)
+        if (np.abs(near.wrench - w).max() > 1e-7 * scale * max(1.0, g.major_radius)
+                or abs(near.normal_sum - d.normal_sum) > 1e-7 * d.normal_sum):
+            event("at a jump of the model")
+            return
+    assert turned.overlap_volume == pytest.approx(d.overlap_volume, rel=1e-9, abs=1e-300)
+    assert turned.normal_sum == pytest.approx(d.normal_sum, rel=1e-9, abs=1e-300)
+    np.testing.assert_allclose(w_turned[:3], R @ w[:3], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(w_turned[3:], R @ w[3:], rtol=0, atol=1e-9 * scale * g.major_radius)
+
+
+@given(st.data())
+def test_a_screw_a_pitch_clear_of_the_hole_feels_exactly_nothing(data):
+    """Above the entry plane or below the threaded depth by more than a pitch (the screw's
+    solid, radius c1 about its axis, tip to end), at any orientation and any distance from the
+    axis: out of the hole, an exact zero (+0.0) from every call."""
+    model = data.draw(models())
+    X = data.draw(any_poses(model))
+    g = model.screw
+    axis = X[:3, 2]
+    reach = g.major_radius * math.hypot(axis[0], axis[1])
+    ends = np.array([0.0, g.length * axis[2]])
+    clear = g.pitch * (1.0 + data.draw(floats(1e-6, 1e3)))
+    if data.draw(st.booleans()):
+        X[2, 3] = -clear - reach - ends.max()  # the solid's top a little more than a pitch above
+    else:
+        X[2, 3] = model.hole_depth + clear + reach - ends.min()
+    assume(np.isfinite(X).all())
+    assert model.pose_domain(X) == "out_of_hole"
+    V = data.draw(twists())
+    assert model.wrench(X, V).tobytes() == bytes(48)
+    assert model.wrench_batch(X[None], V[None]).tobytes() == bytes(48)
+    d = model.wrench_details(X, V)
+    assert d.normal_sum == d.overlap_volume == d.contact_radius == 0.0 and d.pieces == 0
+    assert model.section(data.draw(floats(0.0, 2 * math.pi)), X).overlap_area == 0.0
 
 
 # ---- invalid input ---------------------------------------------------------------------------

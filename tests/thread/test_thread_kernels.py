@@ -77,7 +77,8 @@ def test_the_kernels_agree_to_rounding():
 
 def _quarter_turn_tilt(model):
     """The screw lying along h_y: section 0's plane is normal to its axis, so the frames take
-    their scalar fall-back (FillSectionFrame's) there."""
+    their scalar fall-back (FillSectionFrame's) there. (Outside the model's domain: no pose in
+    it takes the fall-back.)"""
     X = model.centred_pose(3.0)
     R = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
     X[:3, :3] = R @ X[:3, :3]
@@ -101,15 +102,18 @@ def test_the_baseline_frames_give_the_same_bits_two_or_four_sections_at_a_time()
                 model = ThreadModel(PAPER, friction=0.2, damping=30.0, sections=sections,
                                     refine=refine)
                 X, V = _poses(model, 30, seed=79 + sections)
-                X = np.concatenate([X, _quarter_turn_tilt(model)[None]])
-                V = np.concatenate([V, V[:1]])
                 out = {}
                 for lanes in (2, 4):
                     core._set_thread_frame_lanes(lanes)
                     assert core._thread_frame_lanes() == lanes
                     out[lanes] = model.wrench_batch(X, V)
+                    # the quarter-turn tilt is outside the model's domain (its wrench is refused),
+                    # so the kernels' test hook takes it there
+                    out[lanes, "fall-back"] = model._impl._wrench_batch_native(
+                        _quarter_turn_tilt(model)[None], V[:1], domain=False)
                 assert np.array_equal(out[2], out[4]), (sections, refine)
-                assert np.isfinite(out[4]).all()
+                assert np.array_equal(out[2, "fall-back"], out[4, "fall-back"]), sections
+                assert np.isfinite(out[4]).all() and np.isfinite(out[4, "fall-back"]).all()
                 assert np.abs(out[4]).max() > 1.0  # in contact
     finally:
         core._set_thread_frame_lanes(lanes_before)

@@ -35,6 +35,9 @@ def test_overlap_area_equals_shapely_polygon_intersection():
         X = random_pose(model, rng)
         sec = model.section(rng.uniform(0.0, 2 * math.pi), X)
         sp, hp = sec.screw_profile, sec.hole_profile
+        if len(sp) == 0:  # out of the hole: no screw in the section
+            assert model.pose_domain(X) == "out_of_hole" and sec.overlap_area == 0.0
+            continue
         far = 1.0  # m, beyond everything
         screw = shapely.Polygon(np.vstack([[0.0, sp[0, 1]], sp, [0.0, sp[-1, 1]]]))
         wall = shapely.Polygon(np.vstack([hp, [far, hp[-1, 1]], [far, hp[0, 1]]]))
@@ -73,7 +76,7 @@ def test_hole_profile_is_the_exact_right_hand_helix_cut():
     m = ThreadModel(g)
     h = m.hole
     for phi in (0.0, 1.0, 4.0):
-        hp = m.section(phi, np.eye(4)).hole_profile
+        hp = m.section(phi, m.centred_pose(-5.0)).hole_profile  # (the screw out of the hole)
         assert hp[0, 1] == 0.0 and hp[-1, 1] == pytest.approx(m.hole_depth, abs=1e-15)
         inner = hp[1:-1]
         # groove bottoms (major radius) at z = kappa phi + n p, inner crests half a pitch off

@@ -549,4 +549,8 @@ def test_no_wrench_when_the_screw_is_out_of_the_hole(model):
     assert np.array_equal(model.wrench(model.centred_pose(-0.3)), np.zeros(6))
     X = model.centred_pose(5.0)
     X[0, 3] = 0.05  # 5 cm to the side, inside the substrate: not a thread contact
-    assert np.all(np.isfinite(model.wrench(X)))
+    with pytest.raises(ValueError, match="^X_hs is outside the thread model's domain: the screw "
+                       "axis is 0.05 m from the hole axis where the screw is in the hole"):
+        model.wrench(X)
+    X[2, 3] = -0.03  # ... and lifted out of it: nothing
+    assert model.wrench(X).tobytes() == np.zeros(6).tobytes()

@@ -50,6 +50,8 @@ def exact_overlap_area(screw_profile: np.ndarray, hole_profile: np.ndarray) -> f
     """Integral of max(0, r_screw(z) - r_hole(z)) dz over the common z-range, exact for the two
     polylines: both are linear between the merged breakpoints, and on each such interval the
     positive part of a linear function integrates in closed form."""
+    if len(screw_profile) == 0 or len(hole_profile) == 0:  # (a screw out of the domain)
+        return 0.0
     sz, sr = screw_profile[:, 1], screw_profile[:, 0]
     hz, hr = hole_profile[:, 1], hole_profile[:, 0]
     z_lo, z_hi = max(sz[0], hz[0]), min(sz[-1], hz[-1])

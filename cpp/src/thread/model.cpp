@@ -1172,8 +1172,10 @@ void SetThreadFrameLanes(int lanes) {
   FrameLanesChoice().store(lanes);
 }
 
-void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
-                      ThreadData* data, ThreadWrench* out) {
+namespace internal {
+
+void CalcThreadWrenchInDomain(const ThreadModel& model, const Isometry3& X_hs,
+                              const Vector6& V_hs, ThreadData* data, ThreadWrench* out) {
 #if SCREWSIM_AVX2_KERNEL
   if (KernelChoice().load(std::memory_order_relaxed)) {
     WrenchAvx2(model, X_hs, V_hs, data, out);
@@ -1183,8 +1185,8 @@ void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vec
   WrenchBaseline(model, X_hs, V_hs, data, out);
 }
 
-void CalcThreadSection(const ThreadModel& model, double phi, const Isometry3& X_hs,
-                       ThreadSection* out) {
+void CalcThreadSectionInDomain(const ThreadModel& model, double phi, const Isometry3& X_hs,
+                               ThreadSection* out) {
   const ThreadGeometry& screw = model.screw();
   const ThreadGeometry& hole = model.hole();
   *out = ThreadSection{};
@@ -1209,5 +1211,7 @@ void CalcThreadSection(const ThreadModel& model, double phi, const Isometry3& X_
   SweepPenetration(Polyline{sr.data(), sz.data(), sk.data(), ns},
                    Polyline{hr.data(), hz.data(), hk.data(), nh}, rec);
 }
+
+}  // namespace internal
 
 }  // namespace screwsim::thread

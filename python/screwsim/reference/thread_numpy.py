@@ -18,6 +18,56 @@ import numpy as np
 
 _GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(3)  # on [-1, 1]
 
+# The model's domain (docs/THREAD_MODEL.md, "Domain"; the C++ core's kMaxTilt, ...).
+MAX_TILT = math.pi / 6.0  # rad
+MAX_LINEAR_SPEED = 1.0e3  # m/s
+MAX_ANGULAR_SPEED = 1.0e4  # rad/s
+
+
+def pose_domain(screw, hole, X_hs):
+    """Where the pose lies: ``(domain, tilt, radial_offset)``, domain ``"in_domain"``,
+    ``"out_of_hole"`` or ``"outside"`` (docs/THREAD_MODEL.md, "Domain").
+
+    The tilt is the angle between the screw's axis s_z and -h_z. The band is the part of the
+    screw's axis (tip to end) at depths z in (-c1 sin(tilt) - p, depth + c1 sin(tilt) + p), the
+    axis points whose cross-section can reach the threaded slab [0, depth] with a pitch to
+    spare; ``radial_offset`` is its largest distance from the hole axis (0 without a band).
+    In the domain: tilt <= MAX_TILT and a band within ``hole.major_radius -
+    screw.minor_radius`` of the hole axis. Otherwise out of the hole when the screw's solid
+    (radius c1 about the axis) lies wholly at z <= 0 or z >= depth, else outside. A pose with
+    a non-finite entry is out of the hole.
+    """
+    X_hs = np.asarray(X_hs, dtype=float)
+    if not np.all(np.isfinite(X_hs)):
+        return "out_of_hole", 0.0, 0.0
+    axis, tip = X_hs[:3, 2], X_hs[:3, 3]
+    end = tip + screw.length * axis
+    sin_tilt = math.hypot(axis[0], axis[1])
+    tilt = math.atan2(sin_tilt, -axis[2])
+    reach = screw.major_radius * sin_tilt
+    lo, hi = -reach - screw.pitch, hole.length + reach + screw.pitch
+    # the band as the fractions [a, b] of the way from the tip to the end (z linear in it)
+    dz = end[2] - tip[2]
+    if dz != 0.0:
+        f_lo, f_hi = sorted(((lo - tip[2]) / dz, (hi - tip[2]) / dz))
+        a, b = max(0.0, f_lo), min(1.0, f_hi)
+    else:
+        a, b = (0.0, 1.0) if lo < tip[2] < hi else (1.0, 0.0)
+    radial = 0.0
+    if a < b:
+        radial = max(math.hypot(*(tip + f * (end - tip))[:2]) for f in (a, b))
+        if tilt <= MAX_TILT and radial <= hole.major_radius - screw.minor_radius:
+            return "in_domain", tilt, radial
+    top = max(tip[2], end[2]) + reach
+    bottom = min(tip[2], end[2]) - reach
+    return ("outside" if top > 0.0 and bottom < hole.length else "out_of_hole"), tilt, radial
+
+
+def _bounded(x, bound):
+    """x scaled down to norm ``bound`` where it is longer."""
+    n = float(np.linalg.norm(x))
+    return x * (bound / n) if n > bound else x
+
 
 def flank_slope(thread):
     """s = |dr/du| along a flank of the triangle wave: 2 (c1 - c2) / p."""
@@ -206,9 +256,19 @@ def penetration(screw_prof, slopes, hole_prof):
 
 def section(screw, hole, phi, X_hs):
     """Section at ``phi``: dict with ``screw_profile``, ``hole_profile``, ``regions`` (list of
-    polygons), ``region_areas``, ``region_centroids`` and ``overlap_area``."""
-    sp, slopes = screw_profile(screw, X_hs, phi)
+    polygons), ``region_areas``, ``region_centroids`` and ``overlap_area``. Out of the domain
+    (:func:`pose_domain`): the hole's profile only."""
     hp = hole_profile(hole, phi)
+    if pose_domain(screw, hole, X_hs)[0] != "in_domain":
+        return {
+            "screw_profile": np.zeros((0, 2)),
+            "hole_profile": hp,
+            "regions": [],
+            "region_areas": np.zeros(0),
+            "region_centroids": np.zeros((0, 2)),
+            "overlap_area": 0.0,
+        }
+    sp, slopes = screw_profile(screw, X_hs, phi)
     regs = penetration(sp, slopes, hp)
     return {
         "screw_profile": sp,
@@ -342,13 +402,21 @@ def wrench(
     that :func:`refined_intervals` picks, for the hole flanks it picks there, the trapezoidal
     rule on ``refine`` times finer steps (``refine=1``: plain sections).
 
+    Out of the domain (:func:`pose_domain`) the wrench and the by-products are zero; a twist
+    faster than MAX_LINEAR_SPEED or MAX_ANGULAR_SPEED is scaled down to it (the C++ core
+    does the same; the Python API refuses both).
+
     Also returns a dict of by-products: ``normal_sum``, ``friction_sum``, ``overlap_volume``,
     ``normal_force``, ``friction_force``, ``refined`` (intervals refined).
     """
     X_hs = np.asarray(X_hs, dtype=float)
+    if pose_domain(screw, hole, X_hs)[0] != "in_domain":
+        zero = {"normal_sum": 0.0, "friction_sum": 0.0, "overlap_volume": 0.0,
+                "normal_force": np.zeros(3), "friction_force": np.zeros(3), "refined": 0}
+        return np.zeros(6), zero
     R, t = X_hs[:3, :3], X_hs[:3, 3]
     V = np.zeros(6) if V_hs is None else np.asarray(V_hs, dtype=float)
-    v, w = V[:3], V[3:]
+    v, w = _bounded(V[:3], MAX_LINEAR_SPEED), _bounded(V[3:], MAX_ANGULAR_SPEED)
     kappa = screw.pitch / (2.0 * math.pi)
     s2 = flank_slope(screw) ** 2
     n, K = sections, refine

@@ -33,6 +33,9 @@
 //   law regularized below "slip_velocity" (m/s at the contact, default 1e-6), integrated
 //   implicitly through the spin dof's dof_damping (thread_plugin.cpp), so the plugin writes
 //   that model field: one model must not be shared by simulations running at the same time.
+//   Out of the thread model's domain (thread/model.hpp, CheckThreadPose: the screw tilted past
+//   30 deg or its axis off the hole's by more than the thread's depth and clearance, or out of
+//   the hole) the thread's wrench is zero: a simulation gone astray gets no NaN from it.
 //   Config: pitch, major_radius, minor_radius, length, hole_major_radius, hole_minor_radius,
 //   hole_depth (m), stiffness (N/m^3), friction, sections, hole_site; optional refine,
 //   bearing_friction (default 0), slip_velocity (m/s).

@@ -91,6 +91,10 @@ class ThreadModel {
   // starts where the flank gap is smallest, at the hole's minor or the screw's major radius.
   double axial_free_play() const;
 
+  // The largest distance (m) of the screw axis from the hole axis where the screw is in the
+  // hole, in the model's domain (CheckThreadPose): hole major radius - screw minor radius.
+  double max_radial_offset() const { return hole_.major_radius - screw_.minor_radius; }
+
   // The hole's section profile at base section j over the whole depth (HoleProfile; it does
   // not depend on the screw's pose, so it is written once here): vertices [0, n) of rho, z
   // and the segment slopes k, first label *first. False when the profiles were not stored
@@ -167,8 +171,50 @@ struct ThreadWrench {
   int refined_intervals = 0;   // intervals between sections integrated with refine steps
 };
 
+// The model's domain (docs/THREAD_MODEL.md, "Domain"): a screw in its hole. With theta the
+// tilt (the angle between s_z and -h_z) and the screw's band the part of its axis (tip to end,
+// u in [0, length]) whose points lie at z in (-c1 sin theta - p, depth + c1 sin theta + p) of
+// {h} (those whose cross-section can reach the hole's threaded slab 0 <= z <= depth, with a
+// pitch to spare), X_hs is
+//   in the domain     when theta <= kMaxTilt, the band is not empty and every point of it is
+//                     within max_radial_offset() = hole major radius - screw minor radius of
+//                     the hole axis (farther, the screw's core has cut through the hole's
+//                     whole thread on one side). The wrench is the model's.
+//   out of the hole   otherwise, when the screw's solid (radius c1 about its axis, tip to end)
+//                     lies wholly at z <= 0 or wholly at z >= depth: the wrench is exactly
+//                     zero, whatever the tilt or distance.
+//   outside           otherwise (the thread in the hole, but the screw tilted past kMaxTilt or
+//                     its axis too far off the hole's): the wrench is zero as well, so that a
+//                     simulation that has gone astray gets finite forces (the plugin); the
+//                     bindings refuse such a pose (ValueError).
+// The test is symmetric about the hole axis: it depends on distances from it only. A pose
+// with a NaN is out of the hole.
+inline constexpr double kMaxTilt = kPi / 6.0;  // rad (30 deg): past it the sections fold over
+// Twists: |v| <= kMaxLinearSpeed and |w| <= kMaxAngularSpeed. CalcThreadWrench scales a larger
+// v or w down to its bound (a non-finite one to zero; the friction has long saturated there);
+// the bindings refuse it.
+inline constexpr double kMaxLinearSpeed = 1.0e3;   // m/s
+inline constexpr double kMaxAngularSpeed = 1.0e4;  // rad/s
+
+enum class PoseDomain { kInDomain, kOutOfHole, kOutside };
+
+struct PoseDomainCheck {
+  PoseDomain domain = PoseDomain::kOutOfHole;
+  bool tilted = false;         // the tilt is past kMaxTilt (outside: the reason; else the
+                               // radial offset is)
+  double tilt = 0.0;           // theta (rad), in [0, pi] (full only)
+  double radial_offset = 0.0;  // largest distance of the band from the hole axis (m), 0 if
+                               // the band is empty (full only, or where the tilt is in range)
+};
+
+// Where X_hs lies (above). `full`: also work out the tilt and the radial offset for a message
+// (CalcThreadWrench needs the domain only). (domain.cpp)
+PoseDomainCheck CheckThreadPose(const ThreadModel& model, const Isometry3& X_hs,
+                                bool full = true);
+
 // The wrench of the hole on the screw at pose X_hs and twist V_hs (see the top of this file).
-// Assumes finite inputs and a rigid X_hs (the bindings check). Never allocates.
+// Zero for a pose out of the domain (above; no by-product either). Assumes a rigid X_hs (the
+// bindings check). Never allocates. (domain.cpp: the test, then the kernel in model.cpp)
 void CalcThreadWrench(const ThreadModel& model, const Isometry3& X_hs, const Vector6& V_hs,
                       ThreadData* data, ThreadWrench* out);
 
@@ -203,7 +249,20 @@ struct ThreadSection {
   double overlap_area = 0.0;                                  // (m^2)
 };
 
+// Out of the domain (CheckThreadPose) the section has the hole's profile only: no screw
+// profile and no region.
 void CalcThreadSection(const ThreadModel& model, double phi, const Isometry3& X_hs,
                        ThreadSection* out);
+
+namespace internal {
+// The two above without the domain's test, for a pose in the domain and a twist within its
+// bounds (model.cpp). The test lives in a file of its own (domain.cpp): code added to
+// model.cpp moves GCC's inlining in the avx2-fma kernel, and with it where FMAs contract, so
+// that kernel's last bits (docs/THREAD_MODEL.md, "Domain").
+void CalcThreadWrenchInDomain(const ThreadModel& model, const Isometry3& X_hs,
+                              const Vector6& V_hs, ThreadData* data, ThreadWrench* out);
+void CalcThreadSectionInDomain(const ThreadModel& model, double phi, const Isometry3& X_hs,
+                               ThreadSection* out);
+}  // namespace internal
 
 }  // namespace screwsim::thread
