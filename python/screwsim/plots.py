@@ -8,6 +8,14 @@ import matplotlib.pyplot as plt
 from .sim import PhaseLog
 
 
+def _check_result(result) -> None:
+    from .trial import TrialResult
+
+    if not isinstance(result, TrialResult):
+        raise TypeError(f"result must be a TrialResult (from run_trial), got "
+                        f"{type(result).__name__}")
+
+
 def plot_wrench(log: PhaseLog, *, title: str = "", frame: str = "sensor"):
     """Force and torque of the gravity-compensated F/T wrench against time.
 
@@ -19,6 +27,9 @@ def plot_wrench(log: PhaseLog, *, title: str = "", frame: str = "sensor"):
     Returns:
         The matplotlib Figure.
     """
+    if not isinstance(log, PhaseLog):
+        raise TypeError(f"log must be a PhaseLog (a PhaseResult's .log), got "
+                        f"{type(log).__name__}")
     if frame not in ("sensor", "world"):
         raise ValueError(f"frame must be 'sensor' or 'world', got {frame!r}")
     W = log.F_ext_A if frame == "sensor" else log.F_ext_P_W
@@ -71,6 +82,7 @@ def plot_mount(result, *, title: str | None = None):
 
     from .trial import _true_screw_pose
 
+    _check_result(result)
     sig = result.signals
     if "wrench" not in sig or "tip" not in sig:
         raise ValueError("result must carry 'wrench' and 'tip' signals (a mount trial)")
@@ -131,6 +143,7 @@ def plot_drive(result, *, title: str | None = None):
     """
     import numpy as np
 
+    _check_result(result)
     sig = result.signals
     if "torque_angle" not in sig or "wrench" not in sig:
         raise ValueError("result must carry 'torque_angle' and 'wrench' signals (a drive or "

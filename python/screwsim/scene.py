@@ -505,6 +505,8 @@ def build_scene(config: SceneConfig | None = None, **overrides) -> Scene:
         A :class:`Scene` with a fresh ``MjData`` at the model's reference configuration.
     """
     cfg = SceneConfig() if config is None else config
+    if not isinstance(cfg, SceneConfig):
+        raise TypeError(f"config must be a SceneConfig or None, got {type(cfg).__name__}")
     if overrides:
         unknown = set(overrides) - {f.name for f in dataclasses.fields(SceneConfig)}
         if unknown:

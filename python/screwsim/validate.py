@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _validate as v
+
 __all__ = ["Row", "rig", "free_turn", "run_validation", "format_table", "iso16047_torque",
            "vdi2230_stiffness"]
 
@@ -101,6 +103,14 @@ def rig(*, omega: float = 1.0, target: float | None = None, hold: bool = False,
     """
     import mujoco
 
+    v.real("omega", omega, low=-10.0, high=10.0)
+    if target is not None:
+        v.real("target", target, low=0.0, low_open=True, high=40.0)
+    v.real("push", push, low=0.0, high=1e4)
+    v.real("snug", snug, low=0.0, high=1e4)
+    v.real("duration", duration, low=0.0, low_open=True, high=3600.0)
+    v.real("gain", gain, low=0.0, low_open=True, high=1e3)
+    v.real("ki", ki, low=0.0, high=1e5)
     m, d, b, dof, axis = _setup(screw, **scene)
     dt = m.opt.timestep
     adr = m.plugin_stateadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, "thread")]
@@ -145,6 +155,8 @@ def free_turn(*, pull: float, time_s: float, **scene) -> float:
     (N, out of the hole), no tool and no drive, after settling on its flank."""
     import mujoco
 
+    v.real("pull", pull, low=-1e4, high=1e4)
+    v.real("time_s", time_s, low=0.0, low_open=True, high=60.0)
     m, d, b, dof, axis = _setup(None, **scene)
     # settle under the load with the spin held (a brake), then let go
     m.dof_damping[dof + 5] = 10.0

@@ -157,6 +157,11 @@ def write_video(states: TrialStates, path: str | Path, *, fps: float | None = No
     """
     import imageio.v2 as imageio
 
+    if not isinstance(states, TrialStates):
+        raise TypeError(f"states must be TrialStates (run the trial with record_states=N), "
+                        f"got {type(states).__name__}")
+    if not isinstance(path, str | Path):
+        raise TypeError(f"path must be a str or a Path, got {type(path).__name__}")
     if len(states) == 0:
         raise ValueError("states must hold at least one state, got none")
     speed = v.positive("speed", speed)

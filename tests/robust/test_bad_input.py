@@ -36,6 +36,13 @@ API = [
     (lambda: ScrewSpec(length=1e6), ValueError, "length"),
     (lambda: screwsim.run_trial(seed=0, sensor=SensorConfig(latency=0.0055)), ValueError,
      "sensor.latency"),
+    (lambda: screwsim.build_scene(3), TypeError, "config must be a SceneConfig"),
+    (lambda: screwsim.plots.plot_drive("x"), TypeError, "result must be a TrialResult"),
+    (lambda: screwsim.plots.plot_wrench(None), TypeError, "log must be a PhaseLog"),
+    (lambda: __import__("screwsim.video").video.write_video(None, "x.mp4"), TypeError,
+     "states must be TrialStates"),
+    (lambda: __import__("screwsim.validate").validate.rig(omega="fast"), TypeError, "omega"),
+    (lambda: screwsim.run_config(screwsim.TrialConfig(), seed=-1), ValueError, "seed"),
 ]
 
 
