@@ -244,7 +244,7 @@ def run_validation(quick: bool = False, progress=None) -> list[Row]:
             target = iso16047_torque(250.0, screw, mu, mu)
             r = rig(target=target, screw=screw, thread_friction=mu, bearing_friction=mu,
                     duration=30.0)
-            if "torque" not in r:
+            if "torque" not in r or not r["bearing_load"] > 0.0:  # (a diverged rig: 0 N)
                 rows.append(Row(f"torque-tension {size}, mu {mu}: the rig did not reach "
                                 "the torque", "ISO 16047", math.nan,
                                 250.0, math.nan, 0.03, "N"))
