@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Cholesky>
+
 #include "screwsim/notation.hpp"
 #include "screwsim/sim/plugins.hpp"
 
@@ -33,6 +35,9 @@ class ContactFriction {
     jac2_.resize(3 * nv);
     u_.resize(nv);
     x_.resize(nv);
+    M_full_.resize(nv * nv);
+    H_ = Eigen::MatrixXd::Zero(m->nv, m->nv);
+    llt_ = Eigen::LLT<Eigen::MatrixXd>(m->nv);
     stored_.reserve(64);
     pairs_.reserve(16);
   }
@@ -59,11 +64,13 @@ class ContactFriction {
       }
       if (!found) pairs_.push_back({key, 1});
     }
+    factored_ = false;
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
       if (!active(c)) continue;
       const double fn = stored_normal_force(c);
       if (fn <= 0.0) continue;
+      if (!factored_) factor_step_matrix(m, d);
       int share = 1;
       const auto key = body_pair(m, c);
       for (const auto& pc : pairs_) {
@@ -90,7 +97,15 @@ class ContactFriction {
         for (int r = 0; r < 3; ++r) s += (jac2_[r * nv + k] - jac1_[r * nv + k]) * t[r];
         u_[k] = s;
       }
-      mj_solveM(m, d, x_.data(), u_.data(), 1);
+      // (M + dt D)^-1: the implicit step's matrix, with the dofs' damping (implicitfast
+      // integrates dof_damping implicitly): what the explicit damper has to stay stable against
+      if (factored_ok_) {
+        Eigen::Map<Eigen::VectorXd> u(u_.data(), nv), x(x_.data(), nv);
+        x = u;
+        llt_.solveInPlace(x);
+      } else {
+        mj_solveM(m, d, x_.data(), u_.data(), 1);
+      }
       double w = 0.0;
       for (int k = 0; k < nv; ++k) w += u_[k] * x_[k];
       const double v_eps = std::max(v_eps_, share * mu * fn * dt * w / (2.0 * kappa_));
@@ -111,6 +126,19 @@ class ContactFriction {
         }
       }
     }
+  }
+
+  // Factor H = M + dt diag(dof_damping) (dense; the scene has ~15 dofs) for this step.
+  void factor_step_matrix(const mjModel* m, const mjData* d) {
+    const int nv = static_cast<int>(m->nv);
+    mj_fullM(m, d, M_full_.data());
+    for (int r = 0; r < nv; ++r) {
+      for (int k = 0; k < nv; ++k) H_(r, k) = M_full_[r * nv + k];
+      H_(r, r) += m->opt.timestep * m->dof_damping[r];
+    }
+    llt_.compute(H_);
+    factored_ = true;
+    factored_ok_ = llt_.info() == Eigen::Success;
   }
 
   // After integration: remember this step's normal forces for the next step, and record the
@@ -172,7 +200,10 @@ class ContactFriction {
   int tool_body_;
   std::vector<StoredContact> stored_;
   std::vector<std::pair<std::pair<int, int>, int>> pairs_;
-  std::vector<mjtNum> jac1_, jac2_, u_, x_;
+  std::vector<mjtNum> jac1_, jac2_, u_, x_, M_full_;
+  Eigen::MatrixXd H_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+  bool factored_ = false, factored_ok_ = false;
 };
 
 const char* kAttributes[] = {"velocity_eps", "stability", "tool_body"};

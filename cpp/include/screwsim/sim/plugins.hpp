@@ -14,8 +14,12 @@
 //   stored in `advance`). The force is explicit, so near zero slip it is a viscous damper of
 //   slope mu f_n / v_eps; v_eps is raised where needed to keep that damper stable on the
 //   lighter body: v_eps >= n mu f_n dt w / (2 kappa), w the inverse effective mass of the
-//   contact's relative motion along v_t and n the number of friction contacts between the
-//   same two bodies (their dampers add up).
+//   contact's relative motion along v_t under the implicit step, t' J (M + dt D)^-1 J' t with
+//   D the dofs' damping (which implicitfast integrates implicitly: the screw's translation and
+//   tilt dampers, the spin's friction slope), and n the number of friction contacts between
+//   the same two bodies (their dampers add up). With M alone the 18 g screw made v_eps
+//   0.2-1.4 m/s on the blade-head contact, a viscous 6 % of mu f_n at a 5 mm/s slide; with the
+//   dampers it is Coulomb's 93 %.
 //   Config: "velocity_eps" (m/s, default 1e-4), "stability" (kappa in (0, 1], default 0.5),
 //   "tool_body" (default "screwdriver").
 //   State (9): the friction wrench applied to the tool body in {w}, [f; tau about the body's
