@@ -182,15 +182,20 @@ def test_drive_plot_shows_torque_angle_and_forces(tmp_path):
 
 
 def _pull_during_the_first_stroke(force_n):
-    """inject: from the first stroke on, pull the screwdriver up along the hole axis with
+    """inject: during the first stroke, pull the screwdriver up along the hole axis with
     ``force_n`` (through MuJoCo's xfrc_applied: the F/T sensor reads it as a contact force, so
-    the axial servo backs off as it would from a blade riding up a worn slot)."""
+    the axial servo backs off as it would from a blade riding up a worn slot); let go when the
+    next phase starts (a pull left on would lift the blade off the head while it looks for the
+    slot again: its force servo backs off from what it reads as contact)."""
     def inject(rec, scene):
         body = scene.model.body("screwdriver").id
+        state = {"strokes": 0}
 
         def before(rec_, phase):
             if phase.label == "stroke":
-                scene.data.xfrc_applied[body, :3] = (0.0, 0.0, force_n)
+                state["strokes"] += 1
+            on = phase.label == "stroke" and state["strokes"] == 1
+            scene.data.xfrc_applied[body, :3] = (0.0, 0.0, force_n if on else 0.0)
         rec.before_phase = before
     return inject
 

@@ -517,8 +517,16 @@ class Driver:
         # then nearly fitted the slot: the nearest offset, by the arm's kinematics)
         def touch_down(above: np.ndarray, R: np.ndarray) -> bool:
             """To ``above`` with orientation R, then slowly down onto the head: dropped?"""
-            self.rec.run(self._phase(motion=C.Motion(start=(R_WF.T @ (above - o), R_WF.T @ R)),
-                                     duration=0.3, label="realign_move", reset_integrals=True))
+            # a paced move, 1 rad/s and 50 mm/s at most: a step to the goal (0.26-0.30 rad of
+            # yaw between tries) can turn joint 7 past its 135 deg/s limit
+            p0, R0 = R_WF.T @ (self.rec.position - o), R_WF.T @ self.rec.rotation
+            dp = R_WF.T @ (above - o) - p0
+            dr = _core.rotation_log((R_WF.T @ R) @ R0.T)
+            T = max(float(np.linalg.norm(dp)) / 0.05, float(np.linalg.norm(dr)) / 1.0)
+            self.rec.run(self._phase(motion=C.Motion(dp=dp, dr=dr, duration=T + 0.05,
+                                                     blend=0.025, start=(p0, R0)),
+                                     duration=max(0.3, T + 0.15), label="realign_move",
+                                     reset_integrals=True))
             touch = C.wrench_above(2, 0.3, label="contact", hold_ticks=3)
             down = p.realign_lift + 0.5e-3
             self.rec.run(self._phase(motion=C.Motion.line(direction=(0, 0, 1), distance=down,
