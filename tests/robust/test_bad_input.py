@@ -88,3 +88,12 @@ def test_the_cli_refuses_drive_options_out_of_range(assignment, key, capsys):
     assert cli.main(["trial", "--seed", "0", "--task", "drive", "--set", assignment]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0]
+
+
+def test_every_option_of_every_built_in_task_has_a_check():
+    """A new task option must come with its check (trial.TASK_OPTIONS), or it would pass
+    unchecked."""
+    from screwsim.trial import TASK_OPTIONS, TASKS, task_option_names
+
+    for task in TASKS:
+        assert set(TASK_OPTIONS[task]) == set(task_option_names(task)), task
