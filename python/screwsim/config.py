@@ -193,12 +193,10 @@ def _qualify(prefix: str, error: Exception, names: Iterable[str]) -> ConfigError
 
 
 def _task_options(task: str) -> tuple[dict[str, inspect.Parameter], bool]:
-    """The task's keyword options (name -> Parameter) and whether it takes any (**kwargs)."""
-    params = inspect.signature(_trial.TASKS[task]).parameters
-    opts = {n: p for n, p in list(params.items())[1:]
-            if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
-            and n not in RUN_OPTIONS | CODE_OPTIONS}
-    return opts, any(p.kind == p.VAR_KEYWORD for p in params.values())
+    """The task's keyword options (name -> Parameter) but the run and code options, and
+    whether it takes any (**kwargs)."""
+    named, takes_any = _trial.task_parameters(task)
+    return {n: p for n, p in named.items() if n not in RUN_OPTIONS | CODE_OPTIONS}, takes_any
 
 
 def _apply_section(key_prefix: str, hints: dict, current: dict, changes: dict) -> dict:

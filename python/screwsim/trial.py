@@ -415,12 +415,19 @@ TASK_OPTIONS: dict[str, dict[str, Callable]] = {
 }
 
 
-def task_option_names(task: str) -> list[str]:
-    """The keyword options ``task`` takes (from its function's signature)."""
+def task_parameters(task: str) -> tuple[dict, bool]:
+    """The keyword options ``task`` takes (name -> ``inspect.Parameter``, from its function's
+    signature, the setup argument left out) and whether it takes any other (``**kwargs``)."""
     import inspect
 
     params = list(inspect.signature(TASKS[task]).parameters.values())[1:]
-    return [p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    named = {p.name: p for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
+    return named, any(p.kind == p.VAR_KEYWORD for p in params)
+
+
+def task_option_names(task: str) -> list[str]:
+    """The named keyword options ``task`` takes (:func:`task_parameters`)."""
+    return list(task_parameters(task)[0])
 
 
 def check_task(task) -> str:
@@ -442,11 +449,11 @@ def check_task_options(task: str, options: dict) -> dict:
     before anything runs: unknown names are refused with a "did you mean", values out of
     range or of the wrong type raise ValueError / TypeError naming the option."""
     check_task(task)
-    names = task_option_names(task)
+    names, takes_any = task_parameters(task)
     schema = TASK_OPTIONS.get(task, {})
     out = {}
     for name, value in options.items():
-        if name not in names:
+        if name not in names and not takes_any:  # (a **kwargs task checks its own)
             raise v.unknown(f"task {task!r}", name, names)
         out[name] = schema[name](name, value) if name in schema else value
     return out

@@ -97,3 +97,18 @@ def test_every_option_of_every_built_in_task_has_a_check():
 
     for task in TASKS:
         assert set(TASK_OPTIONS[task]) == set(task_option_names(task)), task
+
+
+def test_a_task_that_takes_any_option_gets_its_extra_options_unchecked(monkeypatch):
+    """A user's task with **kwargs checks its own extra options (as run_trial let it before
+    the schemas); a task without **kwargs still refuses an unknown one."""
+    from screwsim import trial
+
+    def _task_open(setup, *, duration: float = 0.1, **extra):
+        return extra
+
+    monkeypatch.setitem(trial.TASKS, "open", _task_open)
+    assert trial.check_task_options("open", {"duration": 0.2, "colour": "red"}) == \
+        {"duration": 0.2, "colour": "red"}
+    with pytest.raises(TypeError, match="no option .durr."):
+        trial.check_task_options("hold", {"durr": 1})

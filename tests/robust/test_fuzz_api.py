@@ -18,7 +18,7 @@ from screwsim import cli
 from screwsim import control as C
 from screwsim.config import ConfigError, TrialConfig, parse_assignment, run_config
 from screwsim.skills import DriveParams, MountParams
-from screwsim.trial import TASKS, ProtocolConfig, check_task_options
+from screwsim.trial import TASKS, ProtocolConfig, check_task_options, task_option_names
 
 # a trial short enough to run for every example (simulated s)
 SHORT = 0.004
@@ -167,7 +167,7 @@ def test_task_options_are_checked_before_the_trial_starts(task, data):
     """``run_trial(task=..., **options)``: an invalid option is refused with the error
     :func:`check_task_options` gives, naming the option, before any simulation; a valid one
     runs (the hold task, a few ms) or is accepted by the schema (the long tasks)."""
-    names = list(check_task_options.__globals__["task_option_names"](task))
+    names = task_option_names(task)
     name = data.draw(st.sampled_from(names + ["iteration", "duraton", "param", "x"]),
                      label="option")
     val = data.draw(OPTION_VALUES, label="value")
