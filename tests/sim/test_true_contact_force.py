@@ -47,3 +47,19 @@ def test_a_sensor_bias_moves_the_true_band_and_not_the_sensed_one(drive):
         true = (m["axial_force_cruise_true_min_n"] + m["axial_force_cruise_true_max_n"]) / 2
         assert seen == pytest.approx(5.0, abs=0.02)
         assert true - seen == pytest.approx(shift, abs=0.02)
+
+
+def test_sliding_on_the_screw_head_the_tool_feels_coulomb_friction():
+    """The tool's friction on the head (mu = 0.3, screwsim.friction) is Coulomb's, not the
+    viscous damper a too-high slip speed makes of it: the true contact force while sliding
+    leans back by mu. Measured over mount seeds 0-5: median |f_t| / f_n per trial 0.23-0.29
+    (0.06 when the slip speed's stability floor counted the screw's mass without its
+    dampers)."""
+    r = screwsim.run_trial(seed=1, task="mount")
+    s = r.signals
+    names = np.array([r.phases[i].name for i in s["phase"]])
+    F = s["contact_force_true"][names == "slide"]
+    F = F[F[:, 2] > 0.5]  # pressed on the (horizontal) head
+    assert len(F) > 20
+    ratio = np.median(np.hypot(F[:, 0], F[:, 1]) / F[:, 2])
+    assert 0.2 < ratio <= 0.31
