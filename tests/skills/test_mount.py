@@ -170,7 +170,7 @@ def test_the_skill_is_blind_to_truth_it_has_not_felt(change):
         (kb.screw, kb.tool, kb.error_bound, kb.height_error, kb.substrate_error)
     ra, rb = TASKS["mount"](a), TASKS["mount"](b)
     sa, sb, phases_a, phases_b = _before_contact(ra, rb)
-    assert len(sa["time"]) > 100 and phases_a == phases_b  # > 1 s of approach
+    assert len(sa["time"]) > 60 and phases_a == phases_b  # > 0.6 s of approach
     for k in sa:
         np.testing.assert_array_equal(sa[k], sb[k])
     # and the truth did differ: the trials part ways after the contact

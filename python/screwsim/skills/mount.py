@@ -9,7 +9,8 @@ Sequence (each step is one or a few C++ phases, 1 kHz hybrid control, :mod:`scre
 1. **Touchdown** (II-A). The blade is tilted by eta about its body y axis, so its leading corner
    (the paper's tip point c) is the lowest point. Fast descent to ``creep_height`` above the
    highest the head's top may be (the estimate's height plus its error bound), then a slow
-   creep (the first impact is the arm's momentum: ~7 N per mm/s against a 1 ms contact) until
+   creep (the first impact is the arm's momentum: the true contact force peaks at ~1.5 N per
+   mm/s of creep, 2.3-3.5 N at the default 2 mm/s on tuning seeds) until
    the contact force exceeds ``contact_force``; then the normal force is servoed at
    ``normal_force`` (II-B.1's hybrid position/force law, which also softens the contact as the
    paper's impedance does). Where the corner rests on the flat top, its height *is* the head
@@ -69,7 +70,8 @@ _MOUNT_BOUNDS = {
     "approach_speed": 0.5, "creep_height": 0.05, "creep_speed": 0.05, "contact_force": 50.0,
     "deep_in_slot": 0.01, "wedge_lean": 1.0, "normal_force": 50.0, "slide_speed": 0.1,
     "in_slot_depth": 0.01, "probe_distance": 0.05, "rim_drop": 0.01, "rotate_speed": 2.35,
-    "seat_speed": 2.35, "seat_torque": 1.0, "seat_rotation": math.pi, "seat_force": 100.0,
+    "seat_speed": 2.35, "turn_speed": 2.35, "turn_margin": math.pi / 2, "seat_torque": 1.0,
+    "seat_rotation": math.pi, "seat_force": 100.0, "guided_speed": 0.1,
     "seat_hold_torque": 1.0, "rotate_compliance": 1e6, "hop_clearance": 0.05,
     "probe_speed": 0.1, "move_speed": 0.5, "reorient_speed": 2.35,
 }
@@ -83,7 +85,8 @@ class MountParams:
         tilt: eta, the blade's tilt about its y axis (rad); paper pi/10.
         approach_speed: descent speed down to ``creep_height`` (m/s).
         creep_height: height above the highest possible head plane where the creep starts (m).
-        creep_speed: touchdown speed (m/s): the first impact is ~7 N per mm/s.
+        creep_speed: touchdown speed (m/s): the first impact's true contact force peaks at
+            ~1.5 N per mm/s.
         contact_force: contact is declared above this normal force (N).
         normal_force: normal force held while sliding and inserting (N); paper 1 N.
         slide_speed: sliding speed of the search (m/s).
@@ -110,6 +113,13 @@ class MountParams:
             the perpendicular passes' business.
         rim_drop: the corner has passed the end of the slot floor when it drops this far (m).
         rotate_speed: speed of rotations 1 and 2 (rad/s).
+        turn_speed: speed of rotation 1 where the drive surely is not (rad/s): up to
+            ``turn_margin`` before the direction the wall's force gives it (a corner against a
+            drive's wall is pushed along the wall's normal).
+        guided_speed: speed along the drive (m/s), the blade in it: to within 2.5 mm of the
+            nearest plausible rim on the way to the boundary, and back to the centre.
+        turn_margin: how far before that direction rotation 1 slows to ``rotate_speed`` (rad);
+            on tuning seeds the drive lay within ~0.3 rad of it.
         seat_speed: speed of rotation 3 (rad/s).
         seat_torque: axial torque that ends rotation 3 (N m). A premounted screw turns as soon
             as the torque exceeds its thread friction (~1 mN m under 1 N), so the paper's
@@ -130,17 +140,22 @@ class MountParams:
             the ~4 mN m that turns the screw under ``seat_force``.
         hop_clearance: the corner moves between touch probes this far above the highest the
             head's top may be (m).
+        timestep: the physics step while mounting (s; None: the scene's). The loose screw
+            pressed by a sliding blade makes, at the scene's 0.5 ms, a 60 Hz limit cycle of the
+            arm's tip on the screw's thread in one slide of about ten (the normal force swings
+            0.1-2.3 N about the 1 N held); from 1/3 ms on it does not (docs/MOUNTING.md). The
+            control period must be a whole number of steps.
     """
 
     tilt: float = math.pi / 10
-    approach_speed: float = 0.02
+    approach_speed: float = 0.04
     creep_height: float = 0.5e-3
-    creep_speed: float = 1.0e-3
+    creep_speed: float = 2.0e-3
     contact_force: float = 0.3
     normal_force: float = 1.0
     slide_speed: float = 5.0e-3
-    probe_speed: float = 2.5e-3
-    move_speed: float = 0.01
+    probe_speed: float = 4.0e-3
+    move_speed: float = 0.025
     reorient_speed: float = 1.0
     in_slot_depth: float = 0.25e-3
     deep_in_slot: float = 0.8e-3
@@ -152,6 +167,9 @@ class MountParams:
     probe_distance: float = 3.5e-3
     rim_drop: float = 0.3e-3
     rotate_speed: float = 0.5
+    turn_speed: float = 1.2
+    guided_speed: float = 0.015
+    turn_margin: float = 0.4
     seat_speed: float = 0.1
     seat_torque: float = 5.0e-4
     seat_rotation: float = 0.15
@@ -162,6 +180,7 @@ class MountParams:
     rotate_compliance: float = 1000.0
     seat_hold_torque: float = 1.5e-3
     hop_clearance: float = 1.0e-3
+    timestep: float | None = 1.0e-3 / 3
 
     def __post_init__(self):
         v.real("tilt", self.tilt, low=0.02, high=math.pi / 4)
@@ -178,6 +197,8 @@ class MountParams:
         v.integer("max_probes", self.max_probes, low=0, high=40)
         if self.estimate_error is not None:
             v.real("estimate_error", self.estimate_error, low=0.0, high=0.02)
+        if self.timestep is not None:
+            v.real("timestep", self.timestep, low=1e-5, high=1e-3)  # as SceneConfig's
 
 
 @dataclass
@@ -209,6 +230,7 @@ class Mounter:
         if not isinstance(self.p, MountParams):
             raise TypeError(f"params must be a MountParams, got {type(self.p).__name__}")
         self.out = MountOutcome()
+        self._fell_off = False  # rotation 1's blade went down past the slot's floor
         self.n = kn.axis
         self.fn = (0.0, 0.0, self.p.normal_force, 0.0, 0.0, 0.0)
         c = kn.corner
@@ -349,9 +371,10 @@ class Mounter:
             self.loc.add_inside(self.rec.position)
             return False
         sc = self.kn.screw
-        if depth > sc.slot_depth + 0.4e-3 or (depth > sc.slot_depth - 0.6e-3 and lean > 1.0):
-            # below the slot's floor, or at its depth but pushed sideways: the corner is off
-            # the head, the blade on its rim
+        if depth > sc.slot_depth + 0.4e-3 or (depth > p.in_slot_depth and lean > 1.0):
+            # below the slot's floor, or below the plane and pushed sideways harder than it
+            # is pressed down (a corner wedged in a drive leans ~0.35): the corner is off the
+            # head, the blade on its rim
             self.note(f"corner {depth * 1e3:.2f} mm below the head plane, force lean "
                       f"{lean:.2f}: off the head")
             self.loc.add_outside(self.rec.position)
@@ -537,6 +560,19 @@ class Mounter:
         side = +1 if u @ d0 >= 0 else -1
         return loc.to_world(s2, start), u, side
 
+    def _rim_ahead(self, d: np.ndarray) -> float:
+        """How far along d the control point surely stays on the head: the nearest rim
+        ahead over every plausible head (m; 0 if some plausible head does not hold it)."""
+        loc = self.loc
+        rel = loc.plausible() - loc.to_plane(self.rec.position)
+        u = loc.direction_to_plane(d)
+        along = rel @ u
+        across2 = np.maximum((rel**2).sum(axis=1) - along**2, 0.0)
+        R = self.kn.screw.head_radius
+        if (across2 >= R * R).any():
+            return 0.0
+        return float(max((along + np.sqrt(R * R - across2)).min(), 0.0))
+
     def _slide_reach(self, start: np.ndarray, d: np.ndarray) -> float:
         """How far a slide from ``start`` along d may go before every plausible head's rim is
         passed, plus 1 mm (m)."""
@@ -559,6 +595,16 @@ class Mounter:
         p, kn, loc = self.p, self.kn, self.loc
         if self.in_drive(where) and self.drop_in():
             return
+        if self._fell_off:
+            # the touchdown leant on the head's rim from beside it and the blade went down
+            # there: find the head's top by touch where the contacts now put it
+            self._fell_off = False
+            self.out.found = False
+            self.note(f"{where}: beside the head, not in its drive: touch probes")
+            self.find_head(d0)
+            start, where = self.rec.position, f"probe {self.out.probes}"
+            if self.in_drive(where) and self.drop_in():
+                return
         for k in range(p.max_passes):
             self.out.passes = k + 1
             here, d, side = self._plan(k, d0, start)
@@ -605,11 +651,14 @@ class Mounter:
         deep = r.outcome.label == "deep"
         if deep:
             # past the rim the corner keeps sinking as the blade pivots on the rim; in a drive
-            # it either meets the far wall or falls to the floor: press on and see which
+            # it either meets the far wall or falls to the floor and rests there: press on and
+            # see which
             self.fence(d)
-            deep = self.sound(d)
-        if r.outcome.label == "far_wall" or self.depth() > floor:
-            self._found(where, f"{where}: drive edge (far wall or floor after the edge)")
+            deep = self.sound(d) or not self._resting_on_floor()
+        if r.outcome.label == "far_wall" or (self.depth() > floor and not deep):
+            self._found(where, f"{where}: drive edge ({r.outcome.label}; the corner "
+                        f"{self.depth() * 1e3:.2f} mm below the head plane, sinking "
+                        f"{self._sink_speed() * 1e3:.1f} mm/s)")
             return True
         if r.outcome.label == "duration" and self.depth() > p.in_slot_depth:
             # neither a far wall nor sinking past the rim, and still below the head plane: the
@@ -634,6 +683,22 @@ class Mounter:
         self.note(f"{where}: head boundary (no far wall within the probe); centre spread now "
                   f"{loc.spread() * 1e3:.2f} mm")
         return False
+
+    def _resting_on_floor(self) -> bool:
+        """After :meth:`sound`: the corner rests on the slot's floor (within 0.4 mm of its
+        depth below the head plane, sinking slower than 2 mm/s). Past the rim the blade pivots
+        on the rim's edge and the corner goes on sinking."""
+        return (abs(self.depth() - self.kn.screw.slot_depth) <= 0.4e-3
+                and self._sink_speed() < 2e-3)
+
+    def _sink_speed(self, ticks: int = 20) -> float:
+        """How fast the control point moved down along -n over the last ``ticks`` (m/s)."""
+        log = self.rec.last.log
+        if len(log.time) < 2:
+            return 0.0
+        k = min(ticks, len(log.time) - 1)
+        dz = float((log.p_WP[-1 - k] - log.p_WP[-1]) @ self.n)
+        return dz / float(log.time[-1] - log.time[-1 - k])
 
     def sound(self, d: np.ndarray) -> bool:
         """The corner sank deeper than it wedges in a drive: is it past the rim? Pressed down
@@ -689,8 +754,10 @@ class Mounter:
         """Rotation 1 (II-C): turn about the head normal through the tip point, the tip
         compliant across (impedance, as the paper's contact c2) and pressed down, until the
         blade lines up with the drive and drops in. The blade is a line, so it lines up within
-        +-90 deg; a corner resting against a wall says which way is shorter (the horizontal
-        force is then the wall's normal), so that way goes first. True if the blade dropped."""
+        +-90 deg; a corner resting against a wall says which way is shorter and about how far
+        (the horizontal force is then the wall's normal, across the drive): that way goes
+        first, at ``turn_speed`` until ``turn_margin`` before the drive's direction it gives,
+        then at ``rotate_speed``. True if the blade dropped."""
         p, n = self.p, self.n
         floor = self.kn.screw.slot_depth - 0.6e-3
         d = self.corner_direction()
@@ -699,27 +766,36 @@ class Mounter:
         start = self.rec.position
         F = self.rec.mean_wrench()[:3]
         Fh = F - (F @ n) * n
-        sign = 1.0
+        sign, guess = 1.0, None
         if np.linalg.norm(Fh) > 0.05 * p.normal_force:
             s_guess = np.cross(n, Fh / np.linalg.norm(Fh))
             a = [math.atan2(np.cross(d, c) @ n, d @ c) for c in (s_guess, -s_guess)]
-            sign = math.copysign(1.0, a[int(np.argmin(np.abs(a)))])
+            guess = a[int(np.argmin(np.abs(a)))]
+            sign = math.copysign(1.0, guess)
         modes = ("impedance", "impedance", "force", "position", "position", "position")
         soft = C.ImpedanceGains(m_o=10.0, k_d=200.0, k_s=p.rotate_compliance)
         limit = math.pi / 2 + 0.1
-        sweeps = self._sweeps(sign, limit)
-        for k, angle in enumerate(sweeps):
+        sweeps = [(a, p.rotate_speed) for a in self._sweeps(sign, limit)]
+        if guess is not None and sweeps[0][0] * guess > 0:
+            # measured on tuning seeds: the drive lies within ~0.3 rad of the wall's guess
+            fast = abs(guess) - p.turn_margin
+            if 0.05 < fast < abs(sweeps[0][0]):
+                first = sweeps[0][0]
+                sweeps[0:1] = [(math.copysign(fast, first), p.turn_speed),
+                               (first - math.copysign(fast, first), p.rotate_speed)]
+        for k, (angle, speed) in enumerate(sweeps):
             # down to the floor: from a known plane, by depth; before one is known, by how far
             # the corner falls (it wedges at most wedge_max deep)
             need = floor - self.depth() if self.top is not None else floor - self.wedge_max
             drop = _core.TravelMonitor(label="dropped", direction=-n, distance=max(1e-5, need))
             r = self.rotate(f, n, angle, label="rotation_1", modes=modes, monitors=(drop,),
-                            impedance=soft)
+                            impedance=soft, speed=speed)
             if r.outcome.label == "dropped":
                 return self._landed(k)
         # a corner against a wall, too near it for the blade to fit when lined up: the wall's
-        # force points into the drive; once more, from half a millimetre that way
-        if retry and np.linalg.norm(Fh) > 0.15 * p.normal_force:
+        # force points into the drive; once more, from half a millimetre that way (not when
+        # the blade went down beside the head: no drive there)
+        if retry and not self._fell_off and np.linalg.norm(Fh) > 0.15 * p.normal_force:
             self.note("rotation 1: no drop; again from 0.5 mm off the wall")
             self._slide_to(start + 0.5e-3 * Fh / np.linalg.norm(Fh), d)
             return self.rotation_1(retry=False)
@@ -744,6 +820,11 @@ class Mounter:
         if abs(depth - sc.slot_depth) > slack:
             self.note(f"rotation 1: dropped to {depth * 1e3:.2f} mm below the head plane, not "
                       "onto the slot's floor")
+            if depth > sc.slot_depth + slack:
+                # past the floor: the corner went down beside the head (what leaned it was the
+                # rim, not a drive's walls), so the head is not here
+                self.loc.add_outside(self.rec.position)
+                self._fell_off = True
             return False
         self.note(f"rotation 1: the blade dropped into the drive on sweep {sweep + 1}")
         return True
@@ -795,11 +876,22 @@ class Mounter:
         rim_depth = kn.screw.slot_depth + 0.3e-3 + p.rim_drop
         rim = _core.TravelMonitor(label="rim", direction=-n,
                                   distance=max(1e-5, rim_depth - d_floor))
-        r = self.rec.run(C.Phase(frame=f2, **guided,
-                                 motion=C.Motion.line(direction=(1, 0, 0), distance=reach,
-                                                      speed=p.slide_speed, blend=0.03),
-                                 monitors=(rim,), duration=reach / p.slide_speed + 0.1,
-                                 label="to_boundary"))
+        # at guided_speed as far as every plausible head's rim is 2.5 mm ahead, then slowly
+        fast = min(self._rim_ahead(s_dir) - 2.5e-3, reach)
+        r = None
+        if fast > 1e-3:
+            r = self.rec.run(C.Phase(frame=f2, **guided,
+                                     motion=C.Motion.line(direction=(1, 0, 0), distance=fast,
+                                                          speed=p.guided_speed, blend=0.03),
+                                     monitors=(rim,), duration=fast / p.guided_speed + 0.05,
+                                     label="to_boundary"))
+            reach -= fast
+        if r is None or r.outcome.label != "rim":
+            r = self.rec.run(C.Phase(frame=f2, **guided,
+                                     motion=C.Motion.line(direction=(1, 0, 0), distance=reach,
+                                                          speed=p.slide_speed, blend=0.03),
+                                     monitors=(rim,), duration=reach / p.slide_speed + 0.1,
+                                     label="to_boundary"))
         if r.outcome.label != "rim":
             raise SkillAbort("no_boundary", "the end of the drive was not found")
         self.fence(s_dir, label="stop")
@@ -810,10 +902,10 @@ class Mounter:
         if abs(back) > 0.1e-3:
             self.rec.run(C.Phase(frame=f2, **guided,
                                  motion=C.Motion.line(direction=(-math.copysign(1.0, back), 0, 0),
-                                                      distance=abs(back), speed=p.slide_speed,
-                                                      blend=min(0.03, 0.5 * abs(back)
-                                                                / p.slide_speed)),
-                                 duration=abs(back) / p.slide_speed + 0.1, label="centre"))
+                                                      distance=abs(back), speed=p.guided_speed,
+                                                      blend=min(0.05, 0.5 * abs(back)
+                                                                / p.guided_speed)),
+                                 duration=abs(back) / p.guided_speed + 0.15, label="centre"))
         # rotation 2: tool axis onto the screw axis, about the corner on the slot floor, the
         # contact force held (force servo along the head normal)
         z_t = self.rec.rotation[:, 2]
@@ -841,9 +933,25 @@ class Mounter:
         self.out.inserted = True
 
     # -- the whole skill ------------------------------------------------------------------
+    def _set_timestep(self) -> float | None:
+        """Switch the physics to ``params.timestep``; returns the step to restore (None: no
+        change)."""
+        runner = self.rec.runner
+        before = runner.control_period / runner.substeps
+        dt = self.p.timestep
+        if dt is None or abs(dt - before) <= 1e-12 * before:
+            return None
+        ratio = runner.control_period / dt
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ValueError(f"timestep must divide the control period "
+                             f"{runner.control_period} a whole number of times, got {dt}")
+        runner.set_timestep(dt)
+        return before
+
     def run(self) -> MountOutcome:
         d0 = self.kn.horizontal(self.rec.rotation[:, 0])
         t0 = self.rec.time
+        restore = self._set_timestep()
         try:
             where = "touchdown"
             if not self.touchdown(d0, self.corners[+1]):
@@ -854,6 +962,8 @@ class Mounter:
             self.search(d0, self.rec.position, where)
             self.insert()
         finally:
+            if restore is not None:
+                self.rec.runner.set_timestep(restore)
             self.out.mount_time = self.rec.time - t0
             self.out.centre = self.loc.centre(self.rec.position if self.top is None else
                                               self.top * self.n)
