@@ -852,26 +852,13 @@ class Mounter:
         floor = self.kn.screw.slot_depth - 0.6e-3
         return self.top is not None and self.depth() >= floor
 
-    def insert(self) -> None:
+    def _to_boundary(self, f2: C.TaskFrame, s_dir: np.ndarray, d_floor: float,
+                     corner_x: float, guided: dict) -> float:
+        """Slide along the drive, corner leading, to the head's boundary: the floor ends at
+        the rim and the corner drops below it (the screw may sit up to ~0.3 mm low in its free
+        play). The rim is one more rim point. Returns how far back along the drive the blade's
+        middle is on the centre (m)."""
         p, kn, n, loc = self.p, self.kn, self.n, self.loc
-        if not self._on_floor():
-            raise SkillAbort("no_drop", "the blade is not down in the drive")
-        # the corner rests on the slot's floor: the head plane is slot_depth above it
-        self.set_top(float(self.rec.position @ n) + kn.screw.slot_depth, "the slot's floor")
-        s_dir = self.corner_direction()
-        self.out.slot_direction = s_dir
-        f2 = self.frame(s_dir, name="slot")
-        d_floor = self.depth()
-        # in the drive the walls guide the blade: compliant across it and in yaw
-        guided = dict(modes=("position", "impedance", "force", "position", "position",
-                             "impedance"), force=self.fn,
-                      impedance=C.ImpedanceGains(m_o=(10.0, 10.0, 10.0, 0.01, 0.01, 0.01),
-                                                 k_d=(200.0, 200.0, 200.0, 0.2, 0.2, 0.2),
-                                                 k_s=(p.rotate_compliance,) * 3 + (1.0,) * 3))
-        corner_x = abs(self.rec.runner.control_point[0])
-        # to the head boundary along the drive, corner leading, then centre the blade: the
-        # floor ends at the head's rim and the corner drops below it (the screw may sit up
-        # to ~0.3 mm low in its free play)
         reach = 2 * kn.screw.head_radius
         rim_depth = kn.screw.slot_depth + 0.3e-3 + p.rim_drop
         rim = _core.TravelMonitor(label="rim", direction=-n,
@@ -898,7 +885,26 @@ class Mounter:
         floor_end = math.sqrt(kn.screw.head_radius**2 - (kn.screw.slot_width / 2) ** 2)
         past = max(0.0, rim_depth - d_floor) / math.tan(p.tilt)
         loc.add_rim(self.rec.position - past * s_dir)
-        back = floor_end + past - corner_x * math.cos(p.tilt)
+        return floor_end + past - corner_x * math.cos(p.tilt)
+
+    def insert(self) -> None:
+        p, kn, n, loc = self.p, self.kn, self.n, self.loc
+        if not self._on_floor():
+            raise SkillAbort("no_drop", "the blade is not down in the drive")
+        # the corner rests on the slot's floor: the head plane is slot_depth above it
+        self.set_top(float(self.rec.position @ n) + kn.screw.slot_depth, "the slot's floor")
+        s_dir = self.corner_direction()
+        self.out.slot_direction = s_dir
+        f2 = self.frame(s_dir, name="slot")
+        d_floor = self.depth()
+        # in the drive the walls guide the blade: compliant across it and in yaw
+        guided = dict(modes=("position", "impedance", "force", "position", "position",
+                             "impedance"), force=self.fn,
+                      impedance=C.ImpedanceGains(m_o=(10.0, 10.0, 10.0, 0.01, 0.01, 0.01),
+                                                 k_d=(200.0, 200.0, 200.0, 0.2, 0.2, 0.2),
+                                                 k_s=(p.rotate_compliance,) * 3 + (1.0,) * 3))
+        corner_x = abs(self.rec.runner.control_point[0])
+        back = self._to_boundary(f2, s_dir, d_floor, corner_x, guided)
         if abs(back) > 0.1e-3:
             self.rec.run(C.Phase(frame=f2, **guided,
                                  motion=C.Motion.line(direction=(-math.copysign(1.0, back), 0, 0),
