@@ -231,6 +231,7 @@ class Mounter:
             raise TypeError(f"params must be a MountParams, got {type(self.p).__name__}")
         self.out = MountOutcome()
         self._fell_off = False  # rotation 1's blade went down past the slot's floor
+        self._off_head = False  # the last in_drive found the corner beside the head
         self.n = kn.axis
         self.fn = (0.0, 0.0, self.p.normal_force, 0.0, 0.0, 0.0)
         c = kn.corner
@@ -339,7 +340,14 @@ class Mounter:
 
         Before the head plane has been touched, depth is known only to the estimate's height
         error: a lean says wedged, a rest well below any plane the estimate allows says on the
-        slot's floor; else this is the flat top, and its height becomes the head plane."""
+        slot's floor; else this is the flat top, and its height becomes the head plane.
+
+        A corner found beside the head sets ``_off_head`` (no pass starts from there)."""
+        self._off_head = False
+        return self._in_drive(where)
+
+    def _in_drive(self, where: str) -> bool:
+        """The classification of :meth:`in_drive`."""
         p = self.p
         lean = self.lean()
         depth = self.depth()
@@ -378,6 +386,7 @@ class Mounter:
             self.note(f"corner {depth * 1e3:.2f} mm below the head plane, force lean "
                       f"{lean:.2f}: off the head")
             self.loc.add_outside(self.rec.position)
+            self._off_head = True
             return False
         if depth > p.deep_in_slot or (depth > p.in_slot_depth and lean > p.wedge_lean):
             self._found(where, f"corner {depth * 1e3:.2f} mm below the head plane, force lean "
@@ -417,6 +426,7 @@ class Mounter:
         touchdown met no head."""
         f = self.frame(d)
         self.lift(d, max(1e-3, self.plane() + clearance - float(self.rec.position @ self.n)))
+        side = self._side_with_room(d, side)
         corner = self.corners[side]
         R_now = self.rec.rotation
         rv = _core.rotation_log(self.pass_pose(d, side) @ R_now.T)
@@ -440,6 +450,24 @@ class Mounter:
         self.rec.run(C.Phase(frame=f, motion=C.Motion.hold(), duration=0.2, label="hold",
                              reset_integrals=True))
         return self.touchdown(d, corner)
+
+    def _side_with_room(self, d: np.ndarray, side: int) -> int:
+        """The corner to lead a pass along d: ``side``, unless turning the wrist to its pose
+        would take joint 7 past its limit (less twice the joint margin) while the other
+        corner's would not. The two poses differ by half a turn about n; the tilted tool turns
+        joint 7 by up to ~1.25 times the angle about n, the other way (the tool points down)."""
+        q7 = float(self.rec.last.log.q[-1, 6])
+        room = JOINT7_LIMIT - (2 * self.rec.joint_margin + 0.05)
+
+        def after(sd: int) -> float:
+            rv = _core.rotation_log(self.pass_pose(d, sd) @ self.rec.rotation.T)
+            return q7 - 1.25 * float(rv @ self.n)
+
+        if abs(after(side)) > room and abs(after(-side)) < abs(after(side)):
+            self.note(f"the other corner leads along d: joint 7 {q7:+.2f} rad has no room "
+                      "for the wrist's turn")
+            return -side
+        return side
 
     def slide(self, d: np.ndarray, distance: float):
         """Slide along d with the corner leading until an edge, a drop or contact loss."""
@@ -617,7 +645,7 @@ class Mounter:
                     if self.drop_in():
                         return
                     continue
-                if self.depth() > self.kn.screw.slot_depth - 0.6e-3:
+                if self._off_head:
                     continue  # off the head (in_drive said so): no pass from here
             if self._pass(k, d) and self.drop_in():
                 return
