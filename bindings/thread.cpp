@@ -180,6 +180,7 @@ py::dict Details(const ThreadWrench& w) {
   d["contact_radius"] = w.contact_radius;
   d["pieces"] = w.pieces;
   d["refined_intervals"] = w.refined_intervals;
+  d["elastic_shift"] = w.elastic_shift;
   return d;
 }
 
@@ -193,6 +194,8 @@ void bind_thread(py::module_& m) {
   defaults["sections"] = thread::kDefaultSections;
   defaults["refine"] = thread::kDefaultRefine;
   defaults["hole_scale"] = thread::kDefaultHoleScale;
+  defaults["elastic_modulus"] = thread::kSteelModulus;
+  defaults["part_outer_scale"] = thread::kPartOuterScale;
   m.attr("THREAD_DEFAULTS") = defaults;
   py::dict domain;
   domain["max_tilt"] = thread::kMaxTilt;
@@ -230,7 +233,8 @@ void bind_thread(py::module_& m) {
                                "The thread-interaction model (see thread/model.hpp).")
       .def(py::init([](const ThreadGeometry& screw, const ThreadGeometry& hole, double stiffness,
                        double friction, double slip_velocity, double damping, int sections,
-                       int refine) {
+                       int refine, bool compliance, double elastic_modulus,
+                       double part_outer_radius) {
              ThreadSettings s;
              s.stiffness = stiffness;
              s.friction = friction;
@@ -238,6 +242,9 @@ void bind_thread(py::module_& m) {
              s.damping = damping;
              s.sections = sections;
              s.refine = refine;
+             s.compliance = compliance;
+             s.elastic_modulus = elastic_modulus;
+             s.part_outer_radius = part_outer_radius;
              try {
                return new BoundThreadModel(screw, hole, s);
              } catch (const std::invalid_argument& e) {
@@ -249,7 +256,9 @@ void bind_thread(py::module_& m) {
            py::arg("friction") = thread::kDefaultFriction,
            py::arg("slip_velocity") = thread::kDefaultSlipVelocity, py::arg("damping") = 0.0,
            py::arg("sections") = thread::kDefaultSections,
-           py::arg("refine") = thread::kDefaultRefine)
+           py::arg("refine") = thread::kDefaultRefine, py::arg("compliance") = false,
+           py::arg("elastic_modulus") = thread::kSteelModulus,
+           py::arg("part_outer_radius") = 0.0)
       .def_property_readonly("screw", [](const BoundThreadModel& b) { return b.model.screw(); })
       .def_property_readonly("hole", [](const BoundThreadModel& b) { return b.model.hole(); })
       .def_property_readonly("stiffness",
@@ -262,6 +271,38 @@ void bind_thread(py::module_& m) {
                              [](const BoundThreadModel& b) { return b.model.settings().damping; })
       .def_property_readonly("sections", [](const BoundThreadModel& b) { return b.model.sections(); })
       .def_property_readonly("refine", [](const BoundThreadModel& b) { return b.model.refine(); })
+      .def_property_readonly("compliance",
+                             [](const BoundThreadModel& b) { return b.model.settings().compliance; })
+      .def_property_readonly(
+          "elastic_modulus",
+          [](const BoundThreadModel& b) { return b.model.settings().elastic_modulus; })
+      .def_property_readonly("part_outer_radius",
+                             [](const BoundThreadModel& b) { return b.model.part_outer_radius(); })
+      .def_property_readonly("shank_area",
+                             [](const BoundThreadModel& b) { return b.model.shank_area(); })
+      .def_property_readonly("part_area",
+                             [](const BoundThreadModel& b) { return b.model.part_area(); })
+      .def_property_readonly("series_compliance",
+                             [](const BoundThreadModel& b) { return b.model.series_compliance(); })
+      .def_property_readonly("strip_height",
+                             [](const BoundThreadModel& b) { return b.model.strip_height(); })
+      .def(
+          "turn_loads",
+          [](BoundThreadModel& b, const py::handle& X_hs, const py::handle& V_hs) {
+            const Isometry3 X = AsPose(X_hs);
+            const Vector6 V = AsTwist(V_hs);
+            CheckDomain(b.model, "X_hs", -1, X);
+            ThreadWrench w;
+            std::fill(b.data.turn_load.begin(), b.data.turn_load.end(), 0.0);
+            b.data.record_turns = true;
+            thread::CalcThreadWrench(b.model, X, V, &b.data, &w);
+            b.data.record_turns = false;
+            py::array_t<double> out(static_cast<py::ssize_t>(b.data.turn_load.size()));
+            std::copy(b.data.turn_load.begin(), b.data.turn_load.end(), out.mutable_data());
+            return out;
+          },
+          py::arg("X_hs"), py::arg("V_hs") = py::none(),
+          "Axial force (N, along h_z) of the flanks per turn of the hole below its entry face.")
       .def_property_readonly("axial_free_play",
                              [](const BoundThreadModel& b) { return b.model.axial_free_play(); })
       .def_property_readonly("max_radial_offset",

@@ -57,6 +57,8 @@ DEFAULT_REFINE: int = int(_DEFAULTS["refine"])
 (THREAD_MODEL.md, "Integration over phi")."""
 DEFAULT_HOLE_SCALE: float = float(_DEFAULTS["hole_scale"])
 """Hole radii / screw radii (the paper's 1.07)."""
+DEFAULT_ELASTIC_MODULUS: float = float(_DEFAULTS["elastic_modulus"])
+"""E (Pa) of screw and tapped part for the load over the turns: steel, 210 GPa."""
 
 _DOMAIN = _core.THREAD_DOMAIN
 MAX_TILT: float = float(_DOMAIN["max_tilt"])
@@ -231,6 +233,8 @@ class ThreadWrench:
             axis (m); 0 without contact.
         pieces: number of force elements.
         refined_intervals: intervals between sections integrated with ``refine`` finer steps.
+        elastic_shift: with ``compliance``, the largest axial shift |u| (m) of a loaded flank
+            relative to the rigid screw (docs/THREAD_MODEL.md, "Load over the turns"); else 0.
     """
 
     wrench: np.ndarray
@@ -242,6 +246,7 @@ class ThreadWrench:
     contact_radius: float
     pieces: int
     refined_intervals: int = 0
+    elastic_shift: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -286,6 +291,15 @@ class ThreadModel:
             force is -mu N v_t / sqrt(|v_t|^2 + slip_velocity^2).
         damping: d (s/m), >= 0: Hunt-Crossley normal damping, N = max(0, k V (1 + d v_n))
             with v_n the screw's velocity into the wall at the force element (default 0: none).
+        compliance: the load distribution over the engaged turns (docs/THREAD_MODEL.md, "Load
+            over the turns"): the axial compliance of the screw's core (ISO stress area) and
+            of the tapped part, in series with the flank contacts (Sopwith 1948, Yamamoto
+            1980), so that the turns near the entry face carry more. Default False: rigid,
+            every turn alike (the paper's model and the NumPy reference's).
+        elastic_modulus: E (Pa) of the screw and the tapped part, > 0 (default: steel, 210 GPa).
+        part_outer_radius: outer radius R_o (m) of the tapped part's compressed annulus, above
+            the hole's major radius; 0 (default): 1.6 x the screw's major radius (half an ISO
+            4032 nut's width across flats).
 
     Domain (docs/THREAD_MODEL.md, "Domain"). The model describes a screw in its hole. With the
     tilt theta (the angle between s_z and -h_z) and the screw's *band* (the part of its axis,
@@ -322,6 +336,9 @@ class ThreadModel:
         hole_depth: float | None = None,
         slip_velocity: float = DEFAULT_SLIP_VELOCITY,
         damping: float = 0.0,
+        compliance: bool = False,
+        elastic_modulus: float = DEFAULT_ELASTIC_MODULUS,
+        part_outer_radius: float = 0.0,
     ):
         if isinstance(screw, ScrewSpec):
             screw = ThreadGeometry.from_spec(screw)
@@ -348,6 +365,9 @@ class ThreadModel:
             damping=v.real("damping", damping, low=0.0),
             sections=v.integer("sections", sections, low=1, high=100000),
             refine=v.integer("refine", refine, low=1, high=64),
+            compliance=v.boolean("compliance", compliance),
+            elastic_modulus=v.positive("elastic_modulus", elastic_modulus),
+            part_outer_radius=v.real("part_outer_radius", part_outer_radius, low=0.0),
         )
 
     # -- parameters ---------------------------------------------------------------------
@@ -418,8 +438,54 @@ class ThreadModel:
             f"stiffness={self.stiffness!r}, friction={self.friction!r}, "
             f"sections={self.sections!r}, refine={self.refine!r}, "
             f"slip_velocity={self.slip_velocity!r}, "
-            f"damping={self.damping!r})"
+            f"damping={self.damping!r}"
+            + (f", compliance=True, elastic_modulus={self.elastic_modulus!r}, "
+               f"part_outer_radius={self.part_outer_radius!r}" if self.compliance else "")
+            + ")"
         )
+
+    # -- the load over the turns ---------------------------------------------------------
+    @property
+    def compliance(self) -> bool:
+        """Whether the shank's and the tapped part's compliance spread the load (class doc)."""
+        return self._impl.compliance
+
+    @property
+    def elastic_modulus(self) -> float:
+        """E (Pa) of the screw and the tapped part."""
+        return self._impl.elastic_modulus
+
+    @property
+    def part_outer_radius(self) -> float:
+        """R_o (m): the tapped part's annulus is between the hole's pitch radius and R_o."""
+        return self._impl.part_outer_radius
+
+    @property
+    def shank_area(self) -> float:
+        """A_s (m^2): ISO 898-1's stress area pi/4 ((d2 + d3)/2)^2 of the screw's profile."""
+        return self._impl.shank_area
+
+    @property
+    def part_area(self) -> float:
+        """A_n (m^2): the tapped part's annulus pi (R_o^2 - r_2h^2)."""
+        return self._impl.part_area
+
+    @property
+    def series_compliance(self) -> float:
+        """1/(E A_s) + 1/(E A_n) (1/N): relative axial stretch per unit length and force."""
+        return self._impl.series_compliance
+
+    @property
+    def strip_height(self) -> float:
+        """Dr = c1 - c2_h (m): radial height of a loaded flank strip of a concentric screw."""
+        return self._impl.strip_height
+
+    def turn_loads(self, X_hs, V_hs=None) -> np.ndarray:
+        """Axial force (N, along h_z; normal forces only) of the flanks at depth
+        [t p, (t + 1) p) below the hole's entry face, t = 0 .. ceil(depth / p) - 1: the load
+        each turn of the hole carries (turn 0 is the first engaged turn, at the loaded face).
+        Raises as :meth:`wrench`."""
+        return self._impl.turn_loads(X_hs, V_hs)
 
     # -- poses ---------------------------------------------------------------------------
     def centred_pose(self, turns: float, *, axial_offset: float = 0.0) -> np.ndarray:

@@ -29,7 +29,8 @@ using thread::ThreadWrench;
 const char* kAttributes[] = {"pitch",      "major_radius", "minor_radius", "length",
                              "hole_major_radius", "hole_minor_radius", "hole_depth",
                              "stiffness",  "friction",     "sections",     "hole_site",
-                             "refine",     "bearing_friction", "slip_velocity"};
+                             "refine",     "bearing_friction", "slip_velocity",
+                             "compliance"};
 
 // The friction of the screw's turn about its own axis: the thread's flanks and the head's
 // bearing face, each Coulomb's law regularized below a slip speed v_slip (m/s, at the
@@ -234,6 +235,10 @@ int thread_init(const mjModel* m, mjData* d, int instance) {
       const char* v = mj_getPluginConfig(m, instance, key);
       return (v == nullptr || v[0] == '\0') ? fallback : number(m, instance, key);
     };
+    // the load distribution over the turns (thread/compliance.hpp): 1 on, 0 rigid
+    const double comp = optional("compliance", 0.0);
+    if (comp != 0.0 && comp != 1.0) throw std::invalid_argument("compliance must be 0 or 1");
+    settings.compliance = comp == 1.0;
     const double mu_b = optional("bearing_friction", 0.0);
     if (!(mu_b >= 0.0)) throw std::invalid_argument("bearing_friction must be >= 0");
     const double v_slip = optional("slip_velocity", 1e-6);

@@ -632,6 +632,26 @@ ThreadModel::ThreadModel(const ThreadGeometry& screw, const ThreadGeometry& hole
     throw std::invalid_argument("refine must be an integer in [1, 64], got " +
                                 std::to_string(settings.refine));
   }
+  if (!(std::isfinite(settings.elastic_modulus) && settings.elastic_modulus > 0.0)) {
+    throw std::invalid_argument("elastic_modulus must be a finite number > 0, got " +
+                                Num(settings.elastic_modulus));
+  }
+  part_outer_radius_ = settings.part_outer_radius == 0.0
+                           ? kPartOuterScale * screw.major_radius
+                           : settings.part_outer_radius;
+  if (!(std::isfinite(part_outer_radius_) && part_outer_radius_ > hole.major_radius)) {
+    throw std::invalid_argument("part_outer_radius must be 0 or a finite number > "
+                                "hole.major_radius=" + Num(hole.major_radius) + ", got " +
+                                Num(settings.part_outer_radius));
+  }
+  {  // the series-spring areas (compliance.hpp)
+    const double d2 = screw.major_radius + screw.minor_radius, d3 = 2.0 * screw.minor_radius;
+    shank_area_ = 0.25 * kPi * 0.25 * (d2 + d3) * (d2 + d3);
+    const double r2h = 0.5 * (hole.major_radius + hole.minor_radius);
+    part_area_ = kPi * (part_outer_radius_ * part_outer_radius_ - r2h * r2h);
+    series_compliance_ = 1.0 / (settings.elastic_modulus * shank_area_) +
+                         1.0 / (settings.elastic_modulus * part_area_);
+  }
   // (padded for FillSectionFrames' lanes: the sections past the last repeat its angle)
   cos_phi_.resize(settings.sections + kFrameLanes - 1);
   sin_phi_.resize(settings.sections + kFrameLanes - 1);
@@ -690,12 +710,26 @@ ThreadData::ThreadData(const ThreadModel& model) {
   for (auto* v : {&piece_qx, &piece_qy, &piece_qz, &piece_area, &piece_normal, &piece_slope}) {
     v->resize(piece_capacity);
   }
-  if (model.refine() > 1) {
-    const int N = model.sections();
-    base_capacity = N * (ns + nh);
+  if (model.refine() > 1 || model.settings().compliance) {
+    // (with the compliance, the plain elements of every section wait here for their scales;
+    // a section has fewer elements than ns + nh, one more section's worth to spare)
+    base_capacity = (model.sections() + 1) * (ns + nh);
     for (auto* v : {&base_qx, &base_qy, &base_qz, &base_area, &base_mr, &base_slope}) {
       v->resize(base_capacity);
     }
+  }
+  if (model.settings().compliance) {
+    compliance_nodes_max =
+        static_cast<int>(std::ceil(model.hole().length / model.compliance_node_spacing())) + 1;
+    for (auto* v : {&node_load, &node_diag, &node_off, &node_u, &node_scratch}) {
+      v->assign(compliance_nodes_max + 2, 0.0);
+    }
+    compliance_drop.resize(base_capacity);
+  }
+  turn_load.assign(static_cast<size_t>(std::ceil(model.hole().length / model.hole().pitch)),
+                   0.0);
+  if (model.refine() > 1) {
+    const int N = model.sections();
     base_label.resize(base_capacity);
     base_section.resize(base_capacity);
     labels = 2 * static_cast<int>(std::ceil(model.hole().length / model.hole().pitch)) +
@@ -817,6 +851,14 @@ template <bool kAvx2>
               (fp.v_s.squaredNorm() > 0.0 || fp.w_s.squaredNorm() > 0.0);
 
   ForceSums sums;
+  // the compliance (compliance.hpp): the elements' frame; plain elements wait for the solve
+  const bool comp = set.compliance, record = data->record_turns;
+  out->elastic_shift = 0.0;
+  data->compliance_nodes = 0;
+  if (record) std::fill(data->turn_load.begin(), data->turn_load.end(), 0.0);
+  internal::ComplianceFrame cf{fp.o, Vector3(R(2, 0), R(2, 1), R(2, 2)), X_hs.translation().z(),
+                               fp.kappa, fp.s2, fp.kappa2_s2};
+  int capacity = data->piece_capacity;
   // the batch buffers (plain elements, and the sub-sections' when refining)
   PieceCollector pc;
   auto use_batch = [&](PieceCollector* c) {
@@ -828,6 +870,11 @@ template <bool kAvx2>
     c->g = data->piece_slope.data();
   };
   auto flush = [&](PieceCollector* c) {
+    if (comp || record) {
+      const internal::ElementArrays e{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n};
+      if (comp && c->mode == PieceCollector::kPlain) internal::SolveCompliance(model, cf, e, 1.0, data);
+      internal::ApplyCompliance(model, cf, e, comp, data, out);
+    }
     AddForces<kAvx2>(PieceBatch{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n}, fp, &sums);
     c->n = 0;
   };
@@ -853,6 +900,15 @@ template <bool kAvx2>
     pc.mode = PieceCollector::kPlain;
     pc.weight = dphi;
     use_batch(&pc);
+    if (comp) {  // every section's elements, then the solve and one flush
+      pc.qx = data->base_qx.data();
+      pc.qy = data->base_qy.data();
+      pc.qz = data->base_qz.data();
+      pc.areas = data->base_area.data();
+      pc.normal = data->base_mr.data();
+      pc.g = data->base_slope.data();
+      capacity = data->base_capacity;
+    }
   }
 
   double* sr = data->screw_rho.data();
@@ -914,7 +970,7 @@ template <bool kAvx2>
       // hole's profile is stored or not, for the same batches and so the same bits)
       const double a = std::max(0.0, sz[0]), b = std::min(hole_c.length, sz[ns - 1]);
       const int nh_window = static_cast<int>((b - a) * hole_c.inv_half) + 4;
-      if (pc.n + ns + nh_window > data->piece_capacity) flush(&pc);
+      if (pc.n + ns + nh_window > capacity) flush(&pc);
     }
     pc.b = frame_b;
     pc.lam = lam;
@@ -974,6 +1030,12 @@ template <bool kAvx2>
     const double w_plain = 0.5 * dphi, w_fine = 0.5 * dphi / K;
     const int nb = pc.n;
     double* mr = data->base_mr.data();
+    const internal::ElementArrays base{data->base_qx.data(), data->base_qy.data(),
+                                       data->base_qz.data(), data->base_area.data(),
+                                       data->base_slope.data(), mr, nb};
+    // the compliance's shifts from the base elements with the plain weights (the refinement
+    // moves little load), before the weights overwrite mr
+    if (comp) internal::SolveCompliance(model, cf, base, set.stiffness * dphi, data);
     // the flanks in contact: those of the elements (each a strip's, so SawGaps has put
     // it in [used_lo, used_hi])
     uint64_t* contact = data->contact.data();
@@ -1044,6 +1106,7 @@ template <bool kAvx2>
         mr[i] *= kw;
       }
     }
+    if (comp || record) internal::ApplyCompliance(model, cf, base, comp, data, out);
     for (int b = 0; b < nb; b += data->piece_capacity) {
       const int n = std::min(data->piece_capacity, nb - b);
       AddForces<kAvx2>(PieceBatch{data->base_qx.data() + b, data->base_qy.data() + b,

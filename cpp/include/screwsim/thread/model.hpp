@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "screwsim/notation.hpp"
+#include "screwsim/thread/compliance.hpp"
 #include "screwsim/thread/geometry.hpp"
 #include "screwsim/thread/section.hpp"
 
@@ -60,6 +61,12 @@ struct ThreadSettings {
   // between them), its whole contact run is integrated with K times finer steps (docs/
   // THREAD_MODEL.md, "Integration over phi"); 1: the plain trapezoidal rule on N sections.
   int refine = kDefaultRefine;
+  // The load distribution over the engaged turns (compliance.hpp): the axial compliance of the
+  // screw's core and of the tapped part in series with the flank contacts. Off: rigid, every
+  // turn loaded alike (the paper's model, and the NumPy reference's).
+  bool compliance = false;
+  double elastic_modulus = kSteelModulus;  // E of screw and tapped part (Pa), > 0
+  double part_outer_radius = 0.0;  // R_o (m), > hole major radius; 0: kPartOuterScale * c1
 };
 
 // The constant, validated model: geometry, settings and the section angles.
@@ -111,6 +118,15 @@ class ThreadModel {
     return true;
   }
   bool stores_hole_sections() const { return !hole_count_.empty(); }
+
+  // The series-spring compliance (compliance.hpp), whether or not settings().compliance:
+  double shank_area() const { return shank_area_; }  // A_s (m^2)
+  double part_area() const { return part_area_; }    // A_n (m^2)
+  double part_outer_radius() const { return part_outer_radius_; }  // R_o (m)
+  // 1 / (E A_s) + 1 / (E A_n) (1/N): the relative axial stretch per unit length and force
+  double series_compliance() const { return series_compliance_; }
+  double strip_height() const { return screw_.major_radius - hole_.minor_radius; }  // Dr (m)
+  double compliance_node_spacing() const { return hole_.pitch / kComplianceNodesPerPitch; }
   static constexpr size_t kMaxStoredHoleVertices = size_t{1} << 20;  // 24 MiB
 
  private:
@@ -122,6 +138,8 @@ class ThreadModel {
   std::vector<double> hole_rho_, hole_z_, hole_k_;
   std::vector<int> hole_count_;
   std::vector<long> hole_first_;
+  double shank_area_ = 0.0, part_area_ = 0.0, part_outer_radius_ = 0.0,
+         series_compliance_ = 0.0;
 };
 
 // The mutable workspace for one caller (one per thread): profile buffers sized at
@@ -155,6 +173,16 @@ struct ThreadData {
   std::vector<uint64_t> contact;
   std::vector<int> flag_lo, flag_hi;  // per interval: the flagged labels' index range
   std::vector<int> contact_count;     // per label: the base sections with contact
+  // compliance (compliance.hpp; when on, the base_* arrays hold every element even without
+  // refinement): the node system, nodes [0, compliance_nodes] of this wrench (0: not solved)
+  int compliance_nodes_max = 0, compliance_nodes = 0;
+  std::vector<double> node_load, node_diag, node_off, node_u, node_scratch;
+  std::vector<unsigned char> compliance_drop;  // per element: left the system (no contact)
+  // With record_turns, the wrench writes turn_load[t]: the axial force (N, along h_z, normal
+  // forces only) of the flanks at depth [t p, (t + 1) p) below the entry face, one per turn
+  // of the hole (the NumPy reference's and the tests' view; not for the physics loop).
+  bool record_turns = false;
+  std::vector<double> turn_load;
 };
 
 // The wrench and its by-products.
@@ -169,6 +197,7 @@ struct ThreadWrench {
                                // screw axis (m), 0 without contact
   int pieces = 0;              // force elements
   int refined_intervals = 0;   // intervals between sections integrated with refine steps
+  double elastic_shift = 0.0;  // compliance: the largest |u| of a loaded element (m), else 0
 };
 
 // The model's domain (docs/THREAD_MODEL.md, "Domain"): a screw in its hole. With theta the
@@ -263,6 +292,27 @@ void CalcThreadWrenchInDomain(const ThreadModel& model, const Isometry3& X_hs,
                               const Vector6& V_hs, ThreadData* data, ThreadWrench* out);
 void CalcThreadSectionInDomain(const ThreadModel& model, double phi, const Isometry3& X_hs,
                                ThreadSection* out);
+
+// The compliance's two steps (compliance.cpp), on a kernel's force elements: per element
+// area (q - o) in {s}, area, flank slope g and normal force (times `weight`: k V).
+struct ElementArrays {
+  const double *qx, *qy, *qz, *area, *g;
+  double* normal;
+  int n;
+};
+struct ComplianceFrame {
+  Vector3 o, c;  // o = -R^T p_HoSo and c = R^T h_z, in {s}
+  double p_z;    // the depth of So below the entry face (m)
+  double kappa, s2, kappa2_s2;  // the lead per radian, the flank slope s^2, kappa^2 s^2
+};
+// The node shifts u (data->node_u, compliance_nodes) from the rigid forces of the elements
+// (all of them, or the base sections' with the plain weights).
+void SolveCompliance(const ThreadModel& model, const ComplianceFrame& f, const ElementArrays& e,
+                     double weight, ThreadData* data);
+// Scales the elements' normal forces by s_P (with `scale` and a solved system), and adds
+// their axial forces to data->turn_load when data->record_turns.
+void ApplyCompliance(const ThreadModel& model, const ComplianceFrame& f, const ElementArrays& e,
+                     bool scale, ThreadData* data, ThreadWrench* out);
 }  // namespace internal
 
 }  // namespace screwsim::thread
