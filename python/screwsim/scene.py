@@ -148,6 +148,9 @@ class SceneConfig:
         thread_sections: sections N of the thread model.
         thread_refine: the thread model's refinement K (``ThreadModel(refine=...)``; 1: plain
             sections).
+        thread_compliance: the thread's load over the engaged turns from the axial compliance
+            of the screw's core and of the tapped part (steel, ``ThreadModel(compliance=...)``,
+            docs/THREAD_MODEL.md, "Load over the turns"); False: rigid, every turn alike.
         hole_scale: hole radii / screw radii (paper: 1.07).
         hole_depth: threaded depth of the hole (m), from the screw's length to 0.1 m more;
             default: the screw length + 5 mm.
@@ -176,6 +179,7 @@ class SceneConfig:
     spin_slip_velocity: float = 1.0e-6
     thread_sections: int = 20
     thread_refine: int = 1
+    thread_compliance: bool = True
     hole_scale: float = 1.07
     hole_depth: float | None = None
     screw_damping: float = 200.0
@@ -214,6 +218,7 @@ class SceneConfig:
         v.real("spin_slip_velocity", self.spin_slip_velocity, low=1e-9, high=1e-3)
         v.integer("thread_sections", self.thread_sections, low=4, high=4096)
         v.integer("thread_refine", self.thread_refine, low=1, high=64)
+        v.boolean("thread_compliance", self.thread_compliance)
         v.real("hole_scale", self.hole_scale, low=1.0, low_open=True, high=1.2)
         if self.hole_depth is not None:
             v.real("hole_depth", self.hole_depth, low=self.screw.length,
@@ -395,6 +400,7 @@ def _add_screw(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         "refine": str(cfg.thread_refine), "hole_site": "hole",
         "bearing_friction": repr(cfg.bearing_friction),
         "slip_velocity": repr(cfg.spin_slip_velocity),
+        "compliance": "1" if cfg.thread_compliance else "0",
     }
     screw.plugin.name = "thread"
     screw.plugin.active = True

@@ -22,6 +22,11 @@ References:
   F (p/2pi - mu_t r2 / cos b) accelerates the screw, resisted by its inertia and the scene's
   stated viscous damping of the screw's axial motion (``SceneConfig.screw_damping``).
 * VDI 2230: joint stiffness from the bolt's and the clamped parts' resilience.
+* Sopwith 1948 / Yamamoto 1980: the load over the engaged turns of a bolt in tension and a
+  nut (tapped part) in compression joined by the flanks, T(z) = P sinh(beta (L - z)) /
+  sinh(beta L) (screwsim.reference.turn_load), against the thread model with
+  ``compliance=True``: at the classical stiffness ratio (a third on the first of six turns)
+  and at the scene's k, whose flanks are ~3e4 times softer than the steel bars per pitch.
 """
 
 from __future__ import annotations
@@ -312,6 +317,42 @@ def run_validation(quick: bool = False, progress=None) -> list[Row]:
     k_vdi = vdi2230_stiffness(paper)
     rows.append(Row("joint stiffness (clamp slope / lead)", "VDI 2230 bolt + plate resilience",
                     k_model, k_vdi, k_model / k_vdi - 1, 0.5, "N/m"))
+
+    # the load over six engaged turns: the thread model alone (no simulation), a steel plate
+    # six pitches thick with the screw through it, pulled 10 um past the free play
+    say("load over the engaged turns")
+    rows.extend(turn_load_rows(base.thread_stiffness, base.thread_sections))
+    return rows
+
+
+def turn_load_rows(scene_stiffness: float, sections: int) -> list[Row]:
+    """The first engaged turn's share of six turns against Sopwith's series-spring solution
+    (screwsim.reference.turn_load), at the classical stiffness ratio and at the scene's k."""
+    from screwsim import ThreadGeometry, ThreadModel
+    from screwsim.reference import turn_load as tl
+
+    turns = 6
+    g = ThreadGeometry.paper()
+    hole = g.tapped_hole(depth=turns * g.pitch)
+    per_k = tl.turn_stiffness(stiffness=1.0, major_radius=g.major_radius,
+                              hole_minor_radius=hole.minor_radius, flank_angle=g.flank_angle)
+    probe = ThreadModel(g, hole, compliance=True)
+    c = tl.series_compliance(modulus=probe.elastic_modulus, major_radius=g.major_radius,
+                             minor_radius=g.minor_radius, hole_major_radius=hole.major_radius,
+                             hole_minor_radius=hole.minor_radius,
+                             part_outer_radius=probe.part_outer_radius)
+    k_classical = tl.CLASSICAL_RATIO / (c * g.pitch) / per_k
+    rows = []
+    for k, what in ((k_classical, f"classical ratio K_t c p = {tl.CLASSICAL_RATIO}"),
+                    (scene_stiffness, "the scene's k")):
+        m = ThreadModel(g, hole, compliance=True, stiffness=k, sections=sections, refine=1)
+        loads = m.turn_loads(m.centred_pose(10.0, axial_offset=-(m.axial_free_play + 10e-6)))
+        share = float(loads[0] / loads.sum())
+        want = float(tl.turn_shares(turns=turns, pitch=g.pitch, turn_stiffness=k * per_k,
+                                    compliance=c)[0])
+        rows.append(Row(f"first engaged turn's share of {turns}, steel, {what} (k {k:.2g})",
+                        "Sopwith 1948 series springs: T ~ sinh(beta (L - z))",
+                        share, want, share / want - 1, 0.05, ""))
     return rows
 
 

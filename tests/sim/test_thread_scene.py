@@ -142,12 +142,15 @@ def test_thread_plugin_state_reports_the_wrench_and_the_friction_capacity():
 
 @pytest.mark.parametrize("thread_kernel", screwsim.thread_kernels(), indirect=True)
 @pytest.mark.parametrize("refine", [1, 4])
-def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refine, thread_kernel):
-    """The plugin's wrench (state[0:6], in {h}) is ThreadModel's with the scene's sections and
-    refinement (SceneConfig.thread_refine), here for a screw tilted onto its flanks, where the
-    refinement acts; with each wrench kernel (the plugin follows set_thread_kernel)."""
+@pytest.mark.parametrize("compliance", [True, False])
+def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refine, compliance,
+                                                                            thread_kernel):
+    """The plugin's wrench (state[0:6], in {h}) is ThreadModel's with the scene's sections,
+    refinement (SceneConfig.thread_refine) and load over the turns (thread_compliance), here
+    for a screw tilted onto its flanks, where the refinement acts; with each wrench kernel
+    (the plugin follows set_thread_kernel)."""
     assert screwsim.thread_kernel() == thread_kernel
-    scene = screwsim.build_scene(thread_refine=refine)
+    scene = screwsim.build_scene(thread_refine=refine, thread_compliance=compliance)
     m, d = scene.model, scene.data
     cfg = scene.config
     adr = m.joint("screw_free").qposadr[0]
@@ -167,8 +170,10 @@ def test_thread_plugin_applies_the_thread_models_wrench_with_its_refinement(refi
     depth = cfg.hole_depth if cfg.hole_depth is not None else cfg.screw.length + 5e-3
     model = screwsim.ThreadModel(geo, geo.tapped_hole(scale=cfg.hole_scale, depth=depth),
                                  stiffness=cfg.thread_stiffness, friction=0.0,
-                                 sections=cfg.thread_sections, refine=refine)
+                                 sections=cfg.thread_sections, refine=refine,
+                                 compliance=cfg.thread_compliance)
     det = model.wrench_details(X)
+    assert (det.elastic_shift > 0.0) == compliance
     assert np.linalg.norm(det.wrench[:3]) > 1.0  # in contact
     assert (det.refined_intervals > 0) == (refine > 1)
     np.testing.assert_allclose(st, det.wrench, rtol=1e-9, atol=1e-9 * np.abs(det.wrench).max())
