@@ -150,7 +150,11 @@ class SceneConfig:
             sections).
         thread_compliance: the thread's load over the engaged turns from the axial compliance
             of the screw's core and of the tapped part (steel, ``ThreadModel(compliance=...)``,
-            docs/THREAD_MODEL.md, "Load over the turns"); False: rigid, every turn alike.
+            docs/THREAD_MODEL.md, "Load over the turns"); False (default): rigid, every turn
+            alike. At the scene's thread stiffness the compliance changes the first of six
+            turns' share by less than 0.001 (0.169 either way: the flanks, not the steel, are
+            the soft part) and doubles the thread wrench's cost, so it is off unless a study
+            asks for it.
         hole_scale: hole radii / screw radii (paper: 1.07).
         hole_depth: threaded depth of the hole (m), from the screw's length to 0.1 m more;
             default: the screw length + 5 mm.
@@ -179,7 +183,7 @@ class SceneConfig:
     spin_slip_velocity: float = 1.0e-6
     thread_sections: int = 20
     thread_refine: int = 1
-    thread_compliance: bool = True
+    thread_compliance: bool = False
     hole_scale: float = 1.07
     hole_depth: float | None = None
     screw_damping: float = 200.0
@@ -210,7 +214,9 @@ class SceneConfig:
         v.real("friction_velocity_eps", self.friction_velocity_eps, low=1e-7, high=0.1)
         if self.tool.blade_thickness >= self.screw.slot_width:
             raise ValueError(f"tool.blade_thickness must be less than screw.slot_width="
-                             f"{self.screw.slot_width}, got {self.tool.blade_thickness}")
+                             f"{self.screw.slot_width}, got {self.tool.blade_thickness}: the "
+                             "tool does not fit this screw's size (set a thinner "
+                             "tool.blade_thickness, or a screw with a wider slot)")
         # beyond 1e14 N/m^3 the explicit thread diverges at the default step (a labelled
         # failure); 1e16 is the most a trial accepts
         v.real("thread_stiffness", self.thread_stiffness, low=0.0, low_open=True, high=1e16)

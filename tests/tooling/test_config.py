@@ -94,8 +94,9 @@ def test_out_of_range_is_the_dataclass_own_message_with_the_full_key():
     assert str(_error({"scene.screw.minor_radius": 0.01})).startswith(
         "scene.screw.minor_radius must be in (0, major_radius=0.005)")
     # a cross-field check of SceneConfig: the blade must fit the slot of the chosen size
-    assert str(_error({"scene.screw.size": "M6"})) == (
-        "scene.tool.blade_thickness must be less than screw.slot_width=0.0016, got 0.0016")
+    assert str(_error({"scene.screw.size": "M6"})).startswith(
+        "scene.tool.blade_thickness must be less than screw.slot_width=0.0016, got 0.0016: "
+        "the tool does not fit this screw's size")
 
 
 def test_wrong_types_name_the_key():
