@@ -70,7 +70,8 @@ _MOUNT_BOUNDS = {
     "approach_speed": 0.5, "creep_height": 0.05, "creep_speed": 0.05, "contact_force": 50.0,
     "deep_in_slot": 0.01, "wedge_lean": 1.0, "normal_force": 50.0, "slide_speed": 0.1,
     "in_slot_depth": 0.01, "probe_distance": 0.05, "rim_drop": 0.01, "rotate_speed": 2.35,
-    "seat_speed": 2.35, "turn_speed": 2.35, "turn_margin": math.pi / 2, "seat_torque": 1.0,
+    "seat_speed": 2.35, "turn_speed": 2.35, "align_speed": 2.35, "turn_margin": math.pi / 2,
+    "seat_torque": 1.0,
     "seat_rotation": math.pi, "seat_force": 100.0, "guided_speed": 0.1,
     "seat_hold_torque": 1.0, "rotate_compliance": 1e6, "hop_clearance": 0.05,
     "probe_speed": 0.1, "move_speed": 0.5, "reorient_speed": 2.35,
@@ -112,7 +113,9 @@ class MountParams:
             slot's width / sin(35 deg) covers crossings steeper than 35 deg; flatter ones are
             the perpendicular passes' business.
         rim_drop: the corner has passed the end of the slot floor when it drops this far (m).
-        rotate_speed: speed of rotations 1 and 2 (rad/s).
+        rotate_speed: speed of rotation 1 where the blade may line up with the drive (rad/s).
+        align_speed: speed of rotation 2 (rad/s), the tool upright about the corner on the
+            slot's floor.
         turn_speed: speed of rotation 1 where the drive surely is not (rad/s): up to
             ``turn_margin`` before the direction the wall's force gives it (a corner against a
             drive's wall is pushed along the wall's normal).
@@ -168,6 +171,7 @@ class MountParams:
     rim_drop: float = 0.3e-3
     rotate_speed: float = 0.5
     turn_speed: float = 1.2
+    align_speed: float = 0.5
     guided_speed: float = 0.015
     turn_margin: float = 0.4
     seat_speed: float = 0.1
@@ -946,7 +950,8 @@ class Mounter:
         axis = np.cross(z_t, -n)
         a2 = math.asin(min(1.0, float(np.linalg.norm(axis))))
         if a2 > 1e-6:
-            self.rotate(f2, axis / np.linalg.norm(axis), a2, label="rotation_2")
+            self.rotate(f2, axis / np.linalg.norm(axis), a2, label="rotation_2",
+                        speed=p.align_speed)
         # rotation 3: about the tool axis through the blade's centre, tightening sense
         # (clockwise seen from the head = a positive turn about -n), until a torque is felt:
         # the blade bears on both walls and turns the screw
