@@ -223,10 +223,11 @@ class Driver:
         self._top_correction = 0.0
         self._top_measured = False
 
-    def _phase(self, **kw) -> C.Phase:
-        """A phase in {h} with decoupled force axes: the axial force servo's free travel (the
-        blade dropping into the slot, the screw advancing) does not drag the other axes."""
-        return C.Phase(frame=self.h, decouple_force_axes=True, **kw)
+    def _phase(self, decouple: bool = True, **kw) -> C.Phase:
+        """A phase in {h} with decoupled force axes (``decouple``): the axial force servo's
+        free travel (the blade dropping into the slot, the screw advancing) does not drag the
+        other axes."""
+        return C.Phase(frame=self.h, decouple_force_axes=decouple, **kw)
 
     def press(self, duration: float = 0.3) -> None:
         """Press the blade onto the slot floor with the axial force, holding the pose. The
@@ -279,10 +280,11 @@ class Driver:
     def torque_phase(self, angle: float, speed: float, *, label: str, monitors=(),
                      admittance: C.AdmittanceGains | None = None,
                      force_gains: C.ForceGains | None = None,
-                     reset_integrals: bool = False):
+                     reset_integrals: bool = False, decouple: bool = True):
         """Turn by ``angle`` about the hole's axis (tightening: > 0 about h_z) pressing
         ``axial_force``, the tangential axes in admittance (``admittance`` and
-        ``force_gains``: default the parameters' ``admittance`` and ``force_gains``)."""
+        ``force_gains``: default the parameters' ``admittance`` and ``force_gains``);
+        ``decouple``: see :meth:`_phase`."""
         p = self.p
         modes = ("admittance", "admittance", "force", "admittance", "admittance", "position")
         ph = self._phase(modes=modes, force=(0, 0, p.axial_force, 0, 0, 0), force_ramp=0.05,
@@ -292,7 +294,7 @@ class Driver:
                                               blend=_blend(angle, speed)),
                      screw_pitch=self.kn.screw.pitch, monitors=monitors,
                      duration=abs(angle) / speed + 0.2, label=label,
-                     reset_integrals=reset_integrals)
+                     reset_integrals=reset_integrals, decouple=decouple)
         return self.rec.run(ph, control_point=self.cp)
 
     def locate_axis(self) -> np.ndarray:
@@ -609,8 +611,14 @@ class Driver:
         target = C.wrench_above(5, p.target_torque, label="target", hold_ticks=10)
         near = _core.JointLimitMonitor(label="joint_near", margin=p.joint_margin)
         for _ in range(p.max_strokes):
+            # the force axes not decoupled: the seated screw has no free travel to decouple,
+            # and the decoupling feeds the measured wrench to the other axes, which with a
+            # late F/T signal (5 ms) on the stiff clamp went unstable (the blade lifting the
+            # head: fasten with latency 5 ms, tuning seeds 0-59: 51/60 decoupled, 56/60 not;
+            # without latency 59/60 either way)
             r = self.torque_phase(2 * math.pi, p.tighten_speed, label="tighten",
-                                  monitors=(target, near, self._cam_out_monitor()))
+                                  monitors=(target, near, self._cam_out_monitor()),
+                                  decouple=False)
             self.record_torque(r)
             self._check_cam_out(r)
             self.out.final_torque = float(r.log.F_ext_P_W[-10:, 5].mean())
