@@ -115,6 +115,17 @@ def test_fasten_seed_11_finds_the_slot_again_on_every_return():
     assert r.success, (r.failure, r.phases[-1].name)
 
 
+@pytest.mark.parametrize("seed", [4, 13])
+def test_a_late_ft_signal_does_not_make_the_final_tightening_lift_the_head(seed):
+    """Fasten with the F/T signal 5 ms late (tuning seeds 4 and 13): with the force axes
+    decoupled in the final tightening, the decoupling fed the late wrench to the other axes,
+    and at ~0.3 N m on the stiff clamp the blade began lifting the head (axial contact force
+    swinging +-400 N): 'false_seating'. Not decoupled there, the screw seats at the target."""
+    r = screwsim.run_trial(seed=seed, task="fasten",
+                           sensor=screwsim.SensorConfig(latency=0.005))
+    assert r.success, (r.failure, r.phases[-1].name, r.phases[-1].detail)
+
+
 def test_with_the_papers_stiff_stroke_admittance_one_wall_pushes_the_head_sideways():
     """The mechanism behind DriveParams.stroke_admittance: with the paper's K_d = 4000 N s/m
     across the axis the blade cannot follow its drift across the slot, one wall carries the
