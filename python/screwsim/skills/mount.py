@@ -592,31 +592,28 @@ class Mounter:
         side = +1 if u @ d0 >= 0 else -1
         return loc.to_world(s2, start), u, side
 
+    def _rim_exits(self, start: np.ndarray, d: np.ndarray):
+        """For each plausible head: how far along d from ``start`` its rim is (m), and whether
+        the line from ``start`` along d crosses that head at all."""
+        loc = self.loc
+        rel = loc.plausible() - loc.to_plane(start)
+        along = rel @ loc.direction_to_plane(d)
+        across2 = np.maximum((rel**2).sum(axis=1) - along**2, 0.0)
+        R2 = self.kn.screw.head_radius ** 2
+        return along + np.sqrt(np.maximum(R2 - across2, 0.0)), across2 < R2
+
     def _rim_ahead(self, d: np.ndarray) -> float:
         """How far along d the control point surely stays on the head: the nearest rim
         ahead over every plausible head (m; 0 if some plausible head does not hold it)."""
-        loc = self.loc
-        rel = loc.plausible() - loc.to_plane(self.rec.position)
-        u = loc.direction_to_plane(d)
-        along = rel @ u
-        across2 = np.maximum((rel**2).sum(axis=1) - along**2, 0.0)
-        R = self.kn.screw.head_radius
-        if (across2 >= R * R).any():
-            return 0.0
-        return float(max((along + np.sqrt(R * R - across2)).min(), 0.0))
+        exits, crosses = self._rim_exits(self.rec.position, d)
+        return float(max(exits.min(), 0.0)) if crosses.all() else 0.0
 
     def _slide_reach(self, start: np.ndarray, d: np.ndarray) -> float:
         """How far a slide from ``start`` along d may go before every plausible head's rim is
         passed, plus 1 mm (m)."""
-        loc = self.loc
-        s2, u2 = loc.to_plane(start), loc.direction_to_plane(d)
-        P = loc.plausible()
-        rel = P - s2
-        along = rel @ u2
-        across2 = np.maximum((rel**2).sum(axis=1) - along**2, 0.0)
+        exits, _ = self._rim_exits(start, d)
         R = self.kn.screw.head_radius
-        exit_ = along + np.sqrt(np.maximum(R * R - across2, 0.0))
-        return float(np.clip(exit_.max(), 1e-3, 2 * R + 1e-3) + 1e-3)
+        return float(np.clip(exits.max(), 1e-3, 2 * R + 1e-3) + 1e-3)
 
     def search(self, d0: np.ndarray, start: np.ndarray, where: str = "touchdown") -> None:
         """Passes until the blade is down in the drive (see the module). The tool is already
