@@ -869,6 +869,16 @@ template <bool kAvx2>
     c->normal = data->piece_normal.data();
     c->g = data->piece_slope.data();
   };
+  // the base buffers (the refined sections' base elements, or every plain element waiting
+  // for the compliance's solve)
+  auto use_base = [&](PieceCollector* c) {
+    c->qx = data->base_qx.data();
+    c->qy = data->base_qy.data();
+    c->qz = data->base_qz.data();
+    c->areas = data->base_area.data();
+    c->normal = data->base_mr.data();
+    c->g = data->base_slope.data();
+  };
   auto flush = [&](PieceCollector* c) {
     if (comp || record) {
       const internal::ElementArrays e{c->qx, c->qy, c->qz, c->areas, c->g, c->normal, c->n};
@@ -886,12 +896,7 @@ template <bool kAvx2>
   pc.labels = M;
   if (refining) {
     pc.mode = PieceCollector::kBase;
-    pc.qx = data->base_qx.data();
-    pc.qy = data->base_qy.data();
-    pc.qz = data->base_qz.data();
-    pc.areas = data->base_area.data();
-    pc.normal = data->base_mr.data();
-    pc.g = data->base_slope.data();
+    use_base(&pc);
     pc.label = data->base_label.data();
     pc.section = data->base_section.data();
     std::fill(data->contact.begin(), data->contact.end(), uint64_t{0});
@@ -901,12 +906,7 @@ template <bool kAvx2>
     pc.weight = dphi;
     use_batch(&pc);
     if (comp) {  // every section's elements, then the solve and one flush
-      pc.qx = data->base_qx.data();
-      pc.qy = data->base_qy.data();
-      pc.qz = data->base_qz.data();
-      pc.areas = data->base_area.data();
-      pc.normal = data->base_mr.data();
-      pc.g = data->base_slope.data();
+      use_base(&pc);
       capacity = data->base_capacity;
     }
   }
